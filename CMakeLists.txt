@@ -1,0 +1,101 @@
+cmake_minimum_required(VERSION 3.22)
+project(ddc_drive VERSION 0.1.0 LANGUAGES CXX)
+
+# ---------------------------------------------------------------------------
+# Options
+# ---------------------------------------------------------------------------
+option(DDC_BUILD_TESTS      "Build GoogleTest unit and integration tests" ON)
+option(DDC_BUILD_BENCHMARKS "Build Google Benchmark programs in bench/"  ON)
+option(DDC_BUILD_FUZZERS    "Build libFuzzer targets (needs clang)"      OFF)
+option(DDC_NATIVE           "Optimize for the build machine's CPU (-march=native)" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(DdcWarnings)
+
+# ---------------------------------------------------------------------------
+# Dependencies: Debian bookworm packages only (scripts/setup.sh installs them)
+# ---------------------------------------------------------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_package(Threads REQUIRED)
+
+if(DDC_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+if(DDC_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  enable_testing()
+endif()
+if(DDC_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Source and build locations that tests and tools may need at run time.
+set(DDC_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+set(DDC_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/config)
+# ../shared/data/dbc is outside the project; tests skip when it is absent.
+get_filename_component(DDC_SHARED_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../shared/data ABSOLUTE)
+
+# ---------------------------------------------------------------------------
+# Layout (DESIGN §2). Every list is explicit; no globbing.
+# ---------------------------------------------------------------------------
+set(DDC_COMPONENTS
+  core
+  ddcnet
+  control
+  plant
+  can
+  muscle_actuator_adapter
+  controller
+)
+set(DDC_TOOLS
+  ddcctl
+  ddc_train
+  ddc_experiment
+  ddc_can
+)
+set(DDC_BENCHES
+  core
+  ddcnet
+  plant
+  can
+)
+
+add_subdirectory(idl)
+foreach(component IN LISTS DDC_COMPONENTS)
+  add_subdirectory(components/${component})
+endforeach()
+foreach(tool IN LISTS DDC_TOOLS)
+  add_subdirectory(tools/${tool})
+endforeach()
+
+if(DDC_BUILD_TESTS)
+  foreach(component IN LISTS DDC_COMPONENTS)
+    add_subdirectory(test/unit/${component})
+  endforeach()
+  add_subdirectory(test/integration)
+endif()
+
+if(DDC_BUILD_BENCHMARKS)
+  foreach(bench IN LISTS DDC_BENCHES)
+    add_subdirectory(bench/${bench})
+  endforeach()
+endif()
+
+if(DDC_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
