@@ -73,6 +73,7 @@ set(DDC_BENCHES
   ddcnet
   plant
   can
+  experiment
 )
 
 add_subdirectory(idl)
@@ -88,6 +89,7 @@ if(DDC_BUILD_TESTS)
     add_subdirectory(test/unit/${component})
   endforeach()
   add_subdirectory(test/integration)
+  add_subdirectory(test/e2e)
 endif()
 
 if(DDC_BUILD_BENCHMARKS)
