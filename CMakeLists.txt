@@ -35,6 +35,13 @@ if(DDC_NATIVE)
   add_compile_options(-march=native)
 endif()
 
+if(DDC_BUILD_FUZZERS)
+  # Instrument every first-party library for coverage and sanitizers, so that the fuzzers
+  # see (and ASan/UBSan check) the code under test, not only the fuzz entry points.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 if(DDC_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
