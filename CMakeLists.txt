@@ -67,6 +67,7 @@ set(DDC_COMPONENTS
   plant
   can
   muscle_actuator_adapter
+  vehicle_can_adapter
   controller
 )
 set(DDC_TOOLS
@@ -81,6 +82,7 @@ set(DDC_BENCHES
   plant
   can
   experiment
+  adapters
 )
 
 add_subdirectory(idl)
@@ -96,6 +98,7 @@ if(DDC_BUILD_TESTS)
     add_subdirectory(test/unit/${component})
   endforeach()
   add_subdirectory(test/integration)
+  add_subdirectory(test/integration/adapters)
   add_subdirectory(test/e2e)
 endif()
 

@@ -1,0 +1,1 @@
+# placeholder: filled in by the owner of components/vehicle_can_adapter

@@ -1,0 +1,1 @@
+# placeholder: filled in by the owner of test/unit/vehicle_can_adapter
