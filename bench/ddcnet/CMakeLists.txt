@@ -1,1 +1,8 @@
-# placeholder: filled in by the owner of bench/ddcnet
+# bench_ddcnet: control step, training run, and network passes of DDC-Net.
+add_executable(bench_ddcnet bench_ddcnet.cpp)
+target_link_libraries(bench_ddcnet PRIVATE ddcnet_core benchmark::benchmark ddc_warnings)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 false positives inside inlined Eigen code (see test/unit/ddcnet).
+  set_source_files_properties(bench_ddcnet.cpp PROPERTIES
+    COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-null-dereference")
+endif()

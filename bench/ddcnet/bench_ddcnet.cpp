@@ -1,0 +1,154 @@
+// Benchmarks of DDC-Net on one thread:
+//   BM_ControlStep     one full control step (paper parameters, paper-shape trained model);
+//                      counters p50_us / p99_us over every timed step
+//   BM_Train           one full training run: 300 samples (270 windows), 100 epochs
+//   BM_ForwardBackward one training-mode forward + backward (weights and inputs), batch 11
+// plus the control network's own pass, for comparison.
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <random>
+#include <vector>
+
+#include "ddc/ddcnet/folded_network.hpp"
+#include "ddc/ddcnet/optimizer.hpp"
+#include "ddc/ddcnet/train.hpp"
+
+namespace ddc::ddcnet {
+namespace {
+
+constexpr int kPaperRows = 300;
+constexpr int kBatch = 11;  // N_batch + 1
+
+// 60 s of the paper's Random rule on a first-order lag with dead time, as stream rows.
+std::vector<StreamRow> random_rule_stream(int rows, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> step(-1.0, 2.0);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  std::vector<StreamRow> stream;
+  std::vector<double> commands;
+  double v = 0, u = 0, prev_v = 0, prev_angle = 0;
+  const double target = 10.0;
+  for (int k = 0; k < rows; ++k) {
+    const double measured = v + noise(rng);
+    u = std::clamp(measured <= target ? u + step(rng) : u - step(rng), 0.0, 50.0);
+    commands.push_back(u);
+    const double angle = k == 0 ? 0.0 : commands[static_cast<std::size_t>(k - 1)];
+    stream.push_back({0.2 * k, measured, k == 0 ? 0.0 : (measured - prev_v) / 0.2 / 3.6, angle,
+                      k == 0 ? 0.0 : (angle - prev_angle) / 0.2, u, target});
+    prev_v = measured;
+    prev_angle = angle;
+    const double delayed = k >= 2 ? commands[static_cast<std::size_t>(k - 2)] : 0.0;
+    v += 0.2 * (0.4 * delayed - v);
+  }
+  return stream;
+}
+
+const Model& trained_model() {
+  static const Model model =
+      train(random_rule_stream(kPaperRows, 1), NetworkShape{}, TrainOptions{}).model;
+  return model;
+}
+
+double thread_cpu_us() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e6 + static_cast<double>(t.tv_nsec) * 1e-3;
+}
+
+double percentile(std::vector<double> values, double p) {
+  std::sort(values.begin(), values.end());
+  const auto index = static_cast<std::size_t>(p * static_cast<double>(values.size()));
+  return values[std::min(values.size() - 1, index)];
+}
+
+void BM_ControlStep(benchmark::State& state) {
+  DdcOptimizer optimizer(trained_model(), OptimizerParams{});
+  const std::array<double, 4> measured = {6.0, 0.3, 14.0, 2.0};
+  const double target = 10.0;
+  optimizer.solve(measured, std::span(&target, 1));  // first step; the rest are warm
+  // Wall time per step, and this thread's CPU time per step: on a shared machine the wall
+  // p99 mostly measures preemption by other processes, the CPU p99 the code.
+  std::vector<double> wall_us, cpu_us;
+  wall_us.reserve(1 << 20);
+  cpu_us.reserve(1 << 20);
+  for (auto _ : state) {
+    const double cpu_start = thread_cpu_us();
+    const auto start = std::chrono::steady_clock::now();
+    const auto solution = optimizer.solve(measured, std::span(&target, 1));
+    benchmark::DoNotOptimize(solution.loss);
+    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
+    const double cpu = thread_cpu_us() - cpu_start;
+    if (wall_us.size() < wall_us.capacity()) {
+      wall_us.push_back(elapsed.count() * 1e6);
+      cpu_us.push_back(cpu);
+    }
+  }
+  state.counters["p50_us"] = percentile(wall_us, 0.50);
+  state.counters["p99_us"] = percentile(wall_us, 0.99);
+  state.counters["cpu_p50_us"] = percentile(cpu_us, 0.50);
+  state.counters["cpu_p99_us"] = percentile(cpu_us, 0.99);
+}
+BENCHMARK(BM_ControlStep)->Unit(benchmark::kMicrosecond);
+
+void BM_Train(benchmark::State& state) {
+  const std::vector<StreamRow> stream = random_rule_stream(kPaperRows, 2);
+  for (auto _ : state) {
+    const TrainResult result = train(stream, NetworkShape{}, TrainOptions{});
+    benchmark::DoNotOptimize(result.best_test_loss);
+  }
+}
+BENCHMARK(BM_Train)->Unit(benchmark::kMillisecond);
+
+template <typename Scalar>
+void forward_backward(benchmark::State& state) {
+  using Net = Network<Scalar>;
+  Net net(initial_params(NetworkShape{}, 3));
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-1, 1);
+  typename Net::Matrix x(net.input_size(), kBatch), dy(net.output_size(), kBatch);
+  for (Eigen::Index i = 0; i < x.size(); ++i) x(i) = static_cast<Scalar>(u(rng));
+  for (Eigen::Index i = 0; i < dy.size(); ++i) dy(i) = static_cast<Scalar>(u(rng));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(net.forward(x, Mode::kTrain).data());
+    net.backward(dy);
+    benchmark::DoNotOptimize(net.input_gradient().data());
+  }
+}
+
+void BM_ForwardBackward(benchmark::State& state) { forward_backward<float>(state); }
+BENCHMARK(BM_ForwardBackward)->Unit(benchmark::kMicrosecond);
+
+void BM_ForwardBackwardDouble(benchmark::State& state) { forward_backward<double>(state); }
+BENCHMARK(BM_ForwardBackwardDouble)->Unit(benchmark::kMicrosecond);
+
+// The control step's inner pass: folded network, forward + input gradient, batch 11.
+template <typename Scalar>
+void folded_forward_backward(benchmark::State& state) {
+  using Net = FoldedNetwork<Scalar>;
+  Net net(trained_model(), kBatch);
+  typename Net::Matrix x = Net::Matrix::Constant(net.input_size(), kBatch, Scalar(10));
+  typename Net::Matrix dy = Net::Matrix::Constant(net.output_size(), kBatch, Scalar(0.1));
+  for (auto _ : state) {
+    net.forward(x, kBatch);
+    net.backward_input(dy, kBatch);
+    benchmark::DoNotOptimize(net.input_gradient().data());
+  }
+}
+
+void BM_FoldedForwardBackward(benchmark::State& state) { folded_forward_backward<float>(state); }
+BENCHMARK(BM_FoldedForwardBackward)->Unit(benchmark::kMicrosecond);
+
+void BM_FoldedForwardBackwardDouble(benchmark::State& state) {
+  folded_forward_backward<double>(state);
+}
+BENCHMARK(BM_FoldedForwardBackwardDouble)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace ddc::ddcnet
+
+BENCHMARK_MAIN();
