@@ -7,7 +7,11 @@ project(ddc_drive VERSION 0.1.0 LANGUAGES CXX)
 option(DDC_BUILD_TESTS      "Build GoogleTest unit and integration tests" ON)
 option(DDC_BUILD_BENCHMARKS "Build Google Benchmark programs in bench/"  ON)
 option(DDC_BUILD_FUZZERS    "Build libFuzzer targets (needs clang)"      OFF)
-option(DDC_NATIVE           "Optimize for the build machine's CPU (-march=native)" ON)
+# Target ISA. x86-64-v3 (AVX2 + FMA) rather than -march=native: GCC 12.2 with AVX-512
+# (-march=native on these machines, or x86-64-v4) miscompiles a braced std::vector<double>
+# initializer ({k, k, 0.0, 0.0} becomes {k, k, k, k}); v3 is correct and as fast for our
+# matrix sizes. Empty = the compiler's default ISA.
+set(DDC_MARCH "x86-64-v3" CACHE STRING "Value for -march= (empty: compiler default)")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -31,8 +35,8 @@ find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_package(Threads REQUIRED)
 
-if(DDC_NATIVE)
-  add_compile_options(-march=native)
+if(DDC_MARCH)
+  add_compile_options(-march=${DDC_MARCH})
 endif()
 
 if(DDC_BUILD_FUZZERS)

@@ -1,6 +1,9 @@
 // Benchmarks of DDC-Net on one thread:
 //   BM_ControlStep     one full control step (paper parameters, paper-shape trained model);
 //                      counters p50_us / p99_us over every timed step
+//   BM_ControlStepBest the step with every option beyond the paper on: state with the last
+//                      3 commands and 2 speeds, an ensemble of 3 networks, the offset estimate
+//                      (history, estimator and solve are all timed)
 //   BM_Train           one full training run: 300 samples (270 windows), 100 epochs
 //   BM_ForwardBackward one training-mode forward + backward (weights and inputs), batch 11
 // plus the control network's own pass, for comparison.
@@ -14,8 +17,11 @@
 #include <random>
 #include <vector>
 
+#include "ddc/ddcnet/ensemble.hpp"
 #include "ddc/ddcnet/folded_network.hpp"
+#include "ddc/ddcnet/offset_estimator.hpp"
 #include "ddc/ddcnet/optimizer.hpp"
+#include "ddc/ddcnet/state_history.hpp"
 #include "ddc/ddcnet/train.hpp"
 
 namespace ddc::ddcnet {
@@ -66,21 +72,18 @@ double percentile(std::vector<double> values, double p) {
   return values[std::min(values.size() - 1, index)];
 }
 
-void BM_ControlStep(benchmark::State& state) {
-  DdcOptimizer optimizer(trained_model(), OptimizerParams{});
-  const std::array<double, 4> measured = {6.0, 0.3, 14.0, 2.0};
-  const double target = 10.0;
-  optimizer.solve(measured, std::span(&target, 1));  // first step; the rest are warm
-  // Wall time per step, and this thread's CPU time per step: on a shared machine the wall
-  // p99 mostly measures preemption by other processes, the CPU p99 the code.
+// Times `step` once per iteration: wall time, and this thread's CPU time per step (on a
+// shared machine the wall p99 mostly measures preemption by other processes, the CPU p99 the
+// code); reports their p50/p99 as counters.
+template <typename Step>
+void time_steps(benchmark::State& state, Step&& step) {
   std::vector<double> wall_us, cpu_us;
   wall_us.reserve(1 << 20);
   cpu_us.reserve(1 << 20);
   for (auto _ : state) {
     const double cpu_start = thread_cpu_us();
     const auto start = std::chrono::steady_clock::now();
-    const auto solution = optimizer.solve(measured, std::span(&target, 1));
-    benchmark::DoNotOptimize(solution.loss);
+    step();
     const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
     const double cpu = thread_cpu_us() - cpu_start;
     if (wall_us.size() < wall_us.capacity()) {
@@ -93,7 +96,52 @@ void BM_ControlStep(benchmark::State& state) {
   state.counters["cpu_p50_us"] = percentile(cpu_us, 0.50);
   state.counters["cpu_p99_us"] = percentile(cpu_us, 0.99);
 }
+
+void BM_ControlStep(benchmark::State& state) {
+  DdcOptimizer optimizer(trained_model(), OptimizerParams{});
+  const std::array<double, 4> measured = {6.0, 0.3, 14.0, 2.0};
+  const double target = 10.0;
+  optimizer.solve(measured, std::span(&target, 1));  // first step; the rest are warm
+  time_steps(state, [&] {
+    const auto solution = optimizer.solve(measured, std::span(&target, 1));
+    benchmark::DoNotOptimize(solution.loss);
+  });
+}
 BENCHMARK(BM_ControlStep)->Unit(benchmark::kMicrosecond);
+
+NetworkShape best_shape() {
+  NetworkShape shape;
+  shape.state_layout = {3, 2};
+  shape.state_dim = shape.state_layout.state_dim();
+  return shape;
+}
+
+const Ensemble& best_ensemble() {
+  static const Ensemble ensemble =
+      make_ensemble(train_ensemble(random_rule_stream(kPaperRows, 1), best_shape(), {}, 3));
+  return ensemble;
+}
+
+void BM_ControlStepBest(benchmark::State& state) {
+  DdcOptimizer optimizer(best_ensemble(), OptimizerParams{});
+  StateHistory history(best_shape().state_layout);
+  OffsetEstimator estimator;
+  StreamRow now{0.0, 6.0, 0.3, 14.0, 2.0, 0.0, 10.0};
+  const double target = 10.0;
+  const auto step = [&] {
+    const std::span<const double> i_t = history.state(now);
+    const double offset = estimator.update(now.velocity_kmh, target, 0.2);
+    const auto solution = optimizer.solve(i_t, std::span(&target, 1), std::span(&offset, 1));
+    estimator.record_prediction(solution.predicted_kmh);
+    now.command_deg = solution.commands_deg[0];
+    history.push(now);
+    now.time_s += 0.2;
+    benchmark::DoNotOptimize(solution.loss);
+  };
+  step();  // first step; the rest are warm
+  time_steps(state, step);
+}
+BENCHMARK(BM_ControlStepBest)->Unit(benchmark::kMicrosecond);
 
 void BM_Train(benchmark::State& state) {
   const std::vector<StreamRow> stream = random_rule_stream(kPaperRows, 2);

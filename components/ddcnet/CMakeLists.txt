@@ -8,6 +8,9 @@ add_library(ddcnet_core
   src/model_io.cpp
   src/train.cpp
   src/optimizer.cpp
+  src/ensemble.cpp
+  src/state_history.cpp
+  src/offset_estimator.cpp
 )
 target_include_directories(ddcnet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ddcnet_core PUBLIC Eigen3::Eigen PRIVATE ddc_warnings)

@@ -34,6 +34,11 @@ void RandomExplorer::reset() {
   command_deg_ = params_.initial_deg;
 }
 
+void RandomExplorer::restart_command(double command_deg) {
+  detail::require_finite("random: restart command_deg", command_deg);
+  command_deg_ = std::clamp(command_deg, params_.u_min_deg, params_.u_max_deg);
+}
+
 double RandomExplorer::step(const ControlContext& ctx) {
   detail::check_context("random", ctx);
   const double step_deg =

@@ -3,7 +3,8 @@
 namespace ddc::ddcnet {
 
 template <typename Scalar>
-FoldedNetwork<Scalar>::FoldedNetwork(const Model& model, int max_batch) : max_batch_(max_batch) {
+FoldedNetwork<Scalar>::FoldedNetwork(const Model& model, int max_batch)
+    : delta_(model.shape().output_mode == OutputMode::kDelta), max_batch_(max_batch) {
   if (max_batch < 1)
     throw ModelError("folded network: max_batch = " + std::to_string(max_batch) + ": must be >= 1");
   const Standardization& st = model.standardization();
@@ -61,6 +62,7 @@ void FoldedNetwork<Scalar>::forward(const Matrix& x, int cols) {
     a.colwise() += layer.bias;
     if (l + 1 < n_layers) a.array() = (Scalar(1) + (-a.array()).exp()).inverse();  // sigmoid
   }
+  if (delta_) activations_.back().leftCols(cols).rowwise() += x.row(0).head(cols);
 }
 
 template <typename Scalar>
@@ -82,6 +84,8 @@ void FoldedNetwork<Scalar>::backward_input(const Matrix& dy, int cols) {
   }
   input_gradient_.leftCols(cols).noalias() =
       layers_.front().transposed * deltas_.front().leftCols(cols);
+  // Delta model: y_k = f_k(x) + x_0, so dL/dx_0 gains Σ_k dL/dy_k.
+  if (delta_) input_gradient_.row(0).head(cols) += dy.leftCols(cols).colwise().sum();
 }
 
 template class FoldedNetwork<float>;

@@ -74,7 +74,20 @@ Eigen::MatrixXd Model::predict(const Eigen::MatrixXd& inputs) const {
   Network<double> network(layers_);
   const Eigen::MatrixXd x = standardize_inputs(inputs);
   const Eigen::MatrixXd& y = network.forward(x, Mode::kEval);
-  return ((y.array() * standardization_.output_std) + standardization_.output_mean).matrix();
+  Eigen::MatrixXd out =
+      ((y.array() * standardization_.output_std) + standardization_.output_mean).matrix();
+  if (shape_.output_mode == OutputMode::kDelta) out.rowwise() += inputs.row(0);
+  return out;
+}
+
+Eigen::MatrixXd network_targets(const NetworkShape& shape, const Eigen::MatrixXd& inputs,
+                                const Eigen::MatrixXd& speeds_kmh) {
+  if (shape.output_mode != OutputMode::kDelta) return speeds_kmh;
+  if (inputs.cols() != speeds_kmh.cols() || inputs.rows() < 1) {
+    throw ModelError("network_targets: " + std::to_string(inputs.cols()) + " input and " +
+                     std::to_string(speeds_kmh.cols()) + " target columns; must be equal");
+  }
+  return speeds_kmh.rowwise() - inputs.row(0);
 }
 
 std::vector<double> Model::predict(std::span<const double> state,

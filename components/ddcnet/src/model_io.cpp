@@ -20,7 +20,9 @@ static_assert(std::endian::native == std::endian::little,
               "the model file is little endian; add byte swapping for this host");
 
 constexpr std::string_view kMagic = "DDCNETMD";
-constexpr std::uint32_t kVersion = 1;
+// Version 1: the paper's model. Version 2: + state layout and output mode (see model.hpp).
+constexpr std::uint32_t kVersionPaper = 1;
+constexpr std::uint32_t kVersion = 2;
 constexpr std::size_t kHeaderSize = 8 + 4 + 8;  // magic, version, payload size
 constexpr std::size_t kChecksumSize = 8;
 // Generous bounds so a corrupted count fails cleanly instead of exhausting memory.
@@ -98,6 +100,10 @@ class Reader {
   std::size_t pos_ = 0;
 };
 
+bool needs_version_2(const NetworkShape& shape) {
+  return !shape.state_layout.empty() || shape.output_mode != OutputMode::kAbsolute;
+}
+
 void write_payload(const Model& model, Writer& w) {
   const NetworkShape& shape = model.shape();
   w.put<std::int32_t>(shape.horizon);
@@ -106,6 +112,11 @@ void write_payload(const Model& model, Writer& w) {
   w.put<std::int32_t>(shape.output_dim);
   w.put<std::uint32_t>(static_cast<std::uint32_t>(shape.hidden.size()));
   for (int width : shape.hidden) w.put<std::int32_t>(width);
+  if (needs_version_2(shape)) {
+    w.put<std::int32_t>(shape.state_layout.past_commands);
+    w.put<std::int32_t>(shape.state_layout.past_speeds);
+    w.put<std::uint8_t>(static_cast<std::uint8_t>(shape.output_mode));
+  }
 
   const Standardization& s = model.standardization();
   w.put_vector(s.state_mean);
@@ -142,7 +153,7 @@ void write_payload(const Model& model, Writer& w) {
   w.put_string(m.created_utc);
 }
 
-Model read_payload(Reader& r) {
+Model read_payload(Reader& r, std::uint32_t version) {
   NetworkShape shape;
   shape.horizon = r.get_dimension("shape.horizon");
   shape.state_dim = r.get_dimension("shape.state_dim");
@@ -153,6 +164,13 @@ Model read_payload(Reader& r) {
     r.fail("shape.hidden count " + std::to_string(hidden_count) + " is out of range");
   shape.hidden.resize(hidden_count);
   for (int& width : shape.hidden) width = r.get_dimension("shape.hidden");
+  if (version >= 2) {
+    shape.state_layout.past_commands = r.get_dimension("shape.state_layout.past_commands");
+    shape.state_layout.past_speeds = r.get_dimension("shape.state_layout.past_speeds");
+    const auto mode = r.get<std::uint8_t>("shape.output_mode");
+    if (mode > 1) r.fail("shape.output_mode = " + std::to_string(mode) + ": must be 0 or 1");
+    shape.output_mode = static_cast<OutputMode>(mode);
+  }
 
   Standardization s;
   s.state_mean = r.get_vector(shape.state_dim, "standardization.state_mean");
@@ -220,7 +238,7 @@ std::string serialize_model(const Model& model) {
   write_payload(model, payload);
   Writer file;
   file.bytes().append(kMagic);
-  file.put(kVersion);
+  file.put(needs_version_2(model.shape()) ? kVersion : kVersionPaper);
   file.put(static_cast<std::uint64_t>(payload.bytes().size()));
   file.bytes().append(payload.bytes());
   file.put(fnv1a64(file.bytes()));
@@ -241,9 +259,9 @@ Model deserialize_model(std::string_view bytes, std::string_view source_name) {
   }
   std::uint32_t version = 0;
   std::memcpy(&version, bytes.data() + 8, sizeof version);
-  if (version != kVersion) {
+  if (version < kVersionPaper || version > kVersion) {
     throw fail("unsupported model file version " + std::to_string(version) + " (this build reads " +
-               std::to_string(kVersion) + ")");
+               std::to_string(kVersionPaper) + " to " + std::to_string(kVersion) + ")");
   }
   std::uint64_t payload_size = 0;
   std::memcpy(&payload_size, bytes.data() + 12, sizeof payload_size);
@@ -264,7 +282,7 @@ Model deserialize_model(std::string_view bytes, std::string_view source_name) {
     throw fail("corrupted: checksum mismatch");
   }
   Reader reader(bytes.substr(kHeaderSize, payload_size), source);
-  return read_payload(reader);
+  return read_payload(reader, version);
 }
 
 void save_model(const Model& model, const std::string& path) {

@@ -30,6 +30,29 @@ void NetworkShape::validate() const {
   for (std::size_t i = 0; i < hidden.size(); ++i) {
     positive(hidden[i], ("hidden[" + std::to_string(i) + "]").c_str());
   }
+  const auto non_negative = [](int value, const char* name) {
+    if (value < 0) {
+      throw ModelError(std::string("network shape: ") + name + " = " + std::to_string(value) +
+                       ": must be >= 0");
+    }
+  };
+  non_negative(state_layout.past_commands, "state_layout.past_commands");
+  non_negative(state_layout.past_speeds, "state_layout.past_speeds");
+  if (!state_layout.empty() && state_dim != state_layout.state_dim()) {
+    throw ModelError("network shape: state_dim = " + std::to_string(state_dim) + ": must be " +
+                     std::to_string(state_layout.state_dim()) + " (" +
+                     std::to_string(kMeasuredStateDim) + " measured + " +
+                     std::to_string(state_layout.past_commands) + " past commands + " +
+                     std::to_string(state_layout.past_speeds) + " past speeds)");
+  }
+  if (output_mode != OutputMode::kAbsolute && output_mode != OutputMode::kDelta) {
+    throw ModelError("network shape: output_mode = " +
+                     std::to_string(static_cast<int>(output_mode)) + ": must be 0 or 1");
+  }
+  if (output_mode == OutputMode::kDelta && output_dim != 1) {
+    throw ModelError("network shape: output_mode delta needs output_dim = 1, got " +
+                     std::to_string(output_dim));
+  }
 }
 
 bool LayerParams::operator==(const LayerParams& other) const {

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <string>
 
+#include "ddc/ddcnet/ensemble.hpp"
 #include "random.hpp"
 
 namespace ddc::ddcnet {
@@ -53,13 +54,13 @@ class DdcOptimizer::Impl {
   using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
   using RowVector = Eigen::Matrix<Scalar, 1, Eigen::Dynamic>;
 
-  Impl(const Model& model, const OptimizerParams& p)
+  Impl(const Ensemble& ensemble, const OptimizerParams& p)
       : params_(p),
-        horizon_(model.shape().horizon),
-        state_dim_(model.shape().state_dim),
+        horizon_(ensemble.shape().horizon),
+        state_dim_(ensemble.shape().state_dim),
         max_cols_(p.n_batch + 1),
-        net_(model, max_cols_),
-        x_(Matrix::Zero(model.shape().input_size(), max_cols_)),
+        x_(Matrix::Zero(ensemble.shape().input_size(), max_cols_)),
+        mean_(Matrix::Zero(horizon_, max_cols_)),
         dy_(Matrix::Zero(horizon_, max_cols_)),
         grad_(Matrix::Zero(horizon_, max_cols_)),
         diff_(Matrix::Zero(std::max(horizon_ - 1, 1), max_cols_)),
@@ -69,25 +70,33 @@ class DdcOptimizer::Impl {
         commands_(static_cast<std::size_t>(horizon_)),
         predicted_(static_cast<std::size_t>(horizon_)),
         rng_(p.seed) {
-    const NetworkShape& shape = model.shape();
+    const NetworkShape& shape = ensemble.shape();
     if (shape.command_dim != 1 || shape.output_dim != 1) {
       throw DdcNetError("optimizer: model has command_dim " + std::to_string(shape.command_dim) +
                         " and output_dim " + std::to_string(shape.output_dim) + "; needs 1 and 1");
     }
+    nets_.reserve(ensemble.members().size());
+    for (const Model& member : ensemble.members()) nets_.emplace_back(member, max_cols_);
     // α mean over the N−1 adjacent differences of u in radians, with u kept in degrees.
     const double rad_per_deg = std::numbers::pi / 180.0;
     smooth_weight_ = horizon_ > 1 ? p.alpha * rad_per_deg * rad_per_deg / (horizon_ - 1) : 0.0;
   }
 
   int horizon() const { return horizon_; }
+  int ensemble_size() const { return static_cast<int>(nets_.size()); }
 
-  Solution solve(std::span<const double> state, std::span<const double> target_kmh) {
-    check_inputs(state, target_kmh);
+  Solution solve(std::span<const double> state, std::span<const double> target_kmh,
+                 std::span<const double> offset_kmh) {
+    check_inputs(state, target_kmh, offset_kmh);
     for (int i = 0; i < state_dim_; ++i)
       x_.row(i).setConstant(static_cast<Scalar>(state[static_cast<std::size_t>(i)]));
+    const auto at = [](std::span<const double> values, int k) {
+      return values.size() == 1 ? values[0] : values[static_cast<std::size_t>(k)];
+    };
+    // (s + d − s*)² = (s − (s* − d))²: the offset moves the target the loss compares with.
     for (int k = 0; k < horizon_; ++k) {
-      target_(k) = static_cast<Scalar>(
-          target_kmh.size() == 1 ? target_kmh[0] : target_kmh[static_cast<std::size_t>(k)]);
+      const double offset = offset_kmh.empty() ? 0.0 : at(offset_kmh, k);
+      target_(k) = static_cast<Scalar>(at(target_kmh, k) - offset);
     }
 
     const int cols = has_warm_ ? fill_from_warm_start() : fill_constant();
@@ -104,7 +113,7 @@ class DdcOptimizer::Impl {
     has_warm_ = true;
     for (int k = 0; k < horizon_; ++k) {
       commands_[static_cast<std::size_t>(k)] = static_cast<double>(warm_(k));
-      predicted_[static_cast<std::size_t>(k)] = static_cast<double>(net_.output()(k, 0));
+      predicted_[static_cast<std::size_t>(k)] = static_cast<double>(mean_(k, 0));
     }
     return {commands_, predicted_, static_cast<double>(losses_(0))};
   }
@@ -138,7 +147,8 @@ class DdcOptimizer::Impl {
  private:
   Matrix::RowsBlockXpr commands() { return x_.bottomRows(horizon_); }  // N × max_cols block of x_
 
-  void check_inputs(std::span<const double> state, std::span<const double> target_kmh) const {
+  void check_inputs(std::span<const double> state, std::span<const double> target_kmh,
+                    std::span<const double> offset_kmh) const {
     if (std::ssize(state) != state_dim_) {
       throw DdcNetError("optimizer: state has " + std::to_string(state.size()) +
                         " values, model needs " + std::to_string(state_dim_));
@@ -156,6 +166,15 @@ class DdcOptimizer::Impl {
       if (!std::isfinite(target_kmh[i]))
         throw DdcNetError("optimizer: target_kmh[" + std::to_string(i) +
                           "] = " + number(target_kmh[i]) + ": must be finite");
+    }
+    if (offset_kmh.size() > 1 && std::ssize(offset_kmh) != horizon_) {
+      throw DdcNetError("optimizer: offset has " + std::to_string(offset_kmh.size()) +
+                        " values, needs 1 (constant) or the horizon " + std::to_string(horizon_));
+    }
+    for (std::size_t i = 0; i < offset_kmh.size(); ++i) {
+      if (!std::isfinite(offset_kmh[i]))
+        throw DdcNetError("optimizer: offset_kmh[" + std::to_string(i) +
+                          "] = " + number(offset_kmh[i]) + ": must be finite");
     }
   }
 
@@ -188,11 +207,21 @@ class DdcOptimizer::Impl {
             .cwiseMin(static_cast<Scalar>(params_.u_max_deg));
   }
 
-  // Forward pass and the loss of each of the first `cols` sequences into losses_.
+  // Forward pass of every member, their mean prediction into mean_, and the loss of each of
+  // the first `cols` sequences into losses_.
   void evaluate(int cols) {
-    net_.forward(x_, cols);
+    auto mean = mean_.leftCols(cols);
+    for (std::size_t m = 0; m < nets_.size(); ++m) {
+      nets_[m].forward(x_, cols);
+      if (m == 0) {
+        mean = nets_[m].output().leftCols(cols);
+      } else {
+        mean += nets_[m].output().leftCols(cols);
+      }
+    }
+    if (nets_.size() > 1) mean *= static_cast<Scalar>(1.0 / static_cast<double>(nets_.size()));
     auto err = dy_.leftCols(cols);
-    err = net_.output().leftCols(cols).colwise() - target_;  // s − s*, km/h
+    err = mean.colwise() - target_;  // s − s*, km/h
     losses_.leftCols(cols) = err.colwise().squaredNorm() / static_cast<Scalar>(horizon_);
     if (horizon_ > 1) {
       auto u = commands().leftCols(cols);
@@ -206,12 +235,20 @@ class DdcOptimizer::Impl {
   void update(int cols, int steps, double beta) {
     for (int it = 0; it < steps; ++it) {
       evaluate(cols);
-      // Tracking: dL/ds = 2 (s − s*) / N, back-propagated to the inputs.
+      // Tracking: dL/ds = 2 (s − s*) / N with s the mean of E members, so each member's
+      // output gets dL/ds / E and dL/du is the sum of the members' input gradients.
       auto dy = dy_.leftCols(cols);
-      dy *= static_cast<Scalar>(2.0 / horizon_);
-      net_.backward_input(dy_, cols);
+      dy *= static_cast<Scalar>(2.0 / horizon_ / static_cast<double>(nets_.size()));
       auto g = grad_.leftCols(cols);
-      g = net_.input_gradient().block(state_dim_, 0, horizon_, cols);
+      for (std::size_t m = 0; m < nets_.size(); ++m) {
+        nets_[m].backward_input(dy_, cols);
+        const auto member_g = nets_[m].input_gradient().block(state_dim_, 0, horizon_, cols);
+        if (m == 0) {
+          g = member_g;
+        } else {
+          g += member_g;
+        }
+      }
       // Smoothness: L_s = w Σ_k d_k², d_k = u_{k+1} − u_k → dL_s/du_k = 2w (d_{k−1} − d_k).
       if (horizon_ > 1) {
         const auto d = diff_.leftCols(cols);
@@ -234,8 +271,9 @@ class DdcOptimizer::Impl {
   int state_dim_;
   int max_cols_;
   double smooth_weight_ = 0;
-  FoldedNetwork<Scalar> net_;
+  std::vector<FoldedNetwork<Scalar>> nets_;  // the ensemble members (one: the paper)
   Matrix x_;          // input_size × max_cols: state rows, then the N commands of each sequence
+  Matrix mean_;       // N × max_cols: mean prediction of the members [km/h]
   Matrix dy_;         // N × max_cols: s − s*, then dL/ds
   Matrix grad_;       // N × max_cols: dL/du
   Matrix diff_;       // (N−1) × max_cols: u_{k+1} − u_k
@@ -247,9 +285,13 @@ class DdcOptimizer::Impl {
   SplitMix64 rng_;
 };
 
-DdcOptimizer::DdcOptimizer(const Model& model, const OptimizerParams& params) : params_(params) {
+DdcOptimizer::DdcOptimizer(const Model& model, const OptimizerParams& params)
+    : DdcOptimizer(Ensemble(model), params) {}
+
+DdcOptimizer::DdcOptimizer(const Ensemble& ensemble, const OptimizerParams& params)
+    : params_(params) {
   params_.validate();
-  impl_ = std::make_unique<Impl>(model, params_);
+  impl_ = std::make_unique<Impl>(ensemble, params_);
 }
 
 DdcOptimizer::~DdcOptimizer() = default;
@@ -258,7 +300,13 @@ DdcOptimizer& DdcOptimizer::operator=(DdcOptimizer&&) noexcept = default;
 
 DdcOptimizer::Solution DdcOptimizer::solve(std::span<const double> state,
                                            std::span<const double> target_kmh) {
-  return impl_->solve(state, target_kmh);
+  return impl_->solve(state, target_kmh, {});
+}
+
+DdcOptimizer::Solution DdcOptimizer::solve(std::span<const double> state,
+                                           std::span<const double> target_kmh,
+                                           std::span<const double> offset_kmh) {
+  return impl_->solve(state, target_kmh, offset_kmh);
 }
 
 void DdcOptimizer::reset() { impl_->reset(); }
@@ -267,12 +315,16 @@ void DdcOptimizer::set_warm_start(std::span<const double> commands_deg) {
   impl_->set_warm_start(commands_deg);
 }
 
-void DdcOptimizer::set_model(const Model& model) {
-  auto next = std::make_unique<Impl>(model, params_);
+void DdcOptimizer::set_model(const Model& model) { set_model(Ensemble(model)); }
+
+void DdcOptimizer::set_model(const Ensemble& ensemble) {
+  auto next = std::make_unique<Impl>(ensemble, params_);
   next->take_state_from(*impl_);
   impl_ = std::move(next);
 }
 
 int DdcOptimizer::horizon() const { return impl_->horizon(); }
+
+int DdcOptimizer::ensemble_size() const { return impl_->ensemble_size(); }
 
 }  // namespace ddc::ddcnet

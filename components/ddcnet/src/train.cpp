@@ -127,13 +127,15 @@ TrainResult train_impl(const Windows& windows, const NetworkShape& shape,
                      std::to_string(n_test) + " as test; need >= 2");
   }
 
+  // What the network outputs: the speeds, or for a delta model their change from v_t.
+  const Eigen::MatrixXd targets = network_targets(shape, windows.inputs, windows.targets);
   // Statistics from the training windows only; the tail is the test set.
   const Standardization standardization = fit_standardization(
-      windows.inputs.leftCols(n_train), windows.targets.leftCols(n_train), shape.state_dim);
+      windows.inputs.leftCols(n_train), targets.leftCols(n_train), shape.state_dim);
   // The initial model: its standardization maps the windows, its layers start the training.
   const Model scaler(shape, standardization, initial_params(shape, options.seed));
   const Matrix x_all = scaler.standardize_inputs(windows.inputs).cast<Scalar>();
-  const Matrix y_all = scaler.standardize_outputs(windows.targets).cast<Scalar>();
+  const Matrix y_all = scaler.standardize_outputs(targets).cast<Scalar>();
   const Matrix x_test = x_all.rightCols(n_test);
   const Matrix y_test = y_all.rightCols(n_test);
 
@@ -207,28 +209,42 @@ TrainResult train_impl(const Windows& windows, const NetworkShape& shape,
 
 Windows make_windows(const std::vector<StreamRow>& stream, const NetworkShape& shape) {
   shape.validate();
-  if (shape.state_dim != 4 || shape.command_dim != 1 || shape.output_dim != 1) {
+  const StateLayout& layout = shape.state_layout;
+  if (shape.state_dim != layout.state_dim() || shape.command_dim != 1 || shape.output_dim != 1) {
     throw TrainError(
-        "make_windows: the stream holds state_dim 4, command_dim 1, output_dim 1; shape has " +
-        std::to_string(shape.state_dim) + ", " + std::to_string(shape.command_dim) + ", " +
-        std::to_string(shape.output_dim));
+        "make_windows: the stream holds state_dim " + std::to_string(layout.state_dim()) +
+        ", command_dim 1, output_dim 1; shape has " + std::to_string(shape.state_dim) + ", " +
+        std::to_string(shape.command_dim) + ", " + std::to_string(shape.output_dim));
   }
   const auto rows = static_cast<int>(stream.size());
   const int n = shape.horizon;
-  if (rows < n + 1) {
+  // Windows whose history would reach before row 0 are skipped: padding them would teach the
+  // network a start-up history the plant never had.
+  const int first = layout.history_ticks();
+  if (rows < first + n + 1) {
     throw TrainError("make_windows: " + std::to_string(rows) + " stream rows, need at least " +
-                     std::to_string(n + 1) + " for one window of horizon " + std::to_string(n));
+                     std::to_string(first + n + 1) + " for one window of horizon " +
+                     std::to_string(n) +
+                     (first > 0 ? " after " + std::to_string(first) + " rows of history" : ""));
   }
-  const int count = rows - n;
+  const int count = rows - n - first;
+  const int k_commands = layout.past_commands;
+  const auto row = [&stream](int r) -> const StreamRow& {
+    return stream[static_cast<std::size_t>(r)];
+  };
   Windows w{Eigen::MatrixXd(shape.input_size(), count),
             Eigen::MatrixXd(shape.output_size(), count)};
-  for (int t = 0; t < count; ++t) {
-    const StreamRow& now = stream[static_cast<std::size_t>(t)];
-    w.inputs.col(t).head(4) << now.velocity_kmh, now.acceleration_mps2, now.joint_angle_deg,
-        now.joint_velocity_dps;
+  for (int c = 0; c < count; ++c) {
+    const int t = first + c;
+    auto x = w.inputs.col(c);
+    x.head(kMeasuredStateDim) << row(t).velocity_kmh, row(t).acceleration_mps2,
+        row(t).joint_angle_deg, row(t).joint_velocity_dps;
+    for (int j = 1; j <= k_commands; ++j) x(kMeasuredStateDim + j - 1) = row(t - j).command_deg;
+    for (int j = 1; j <= layout.past_speeds; ++j)
+      x(kMeasuredStateDim + k_commands + j - 1) = row(t - j).velocity_kmh;
     for (int k = 0; k < n; ++k) {
-      w.inputs(4 + k, t) = stream[static_cast<std::size_t>(t + k)].command_deg;    // u_{t+1+k}
-      w.targets(k, t) = stream[static_cast<std::size_t>(t + k + 1)].velocity_kmh;  // s_{t+1+k}
+      x(shape.state_dim + k) = row(t + k).command_deg;  // u_{t+1+k}
+      w.targets(k, c) = row(t + k + 1).velocity_kmh;    // s_{t+1+k}
     }
   }
   return w;

@@ -8,7 +8,10 @@
 #include <cstddef>
 #include <cstdlib>
 
+#include "ddc/ddcnet/ensemble.hpp"
+#include "ddc/ddcnet/offset_estimator.hpp"
 #include "ddc/ddcnet/optimizer.hpp"
+#include "ddc/ddcnet/state_history.hpp"
 #include "ddc/ddcnet/train.hpp"
 #include "test_helpers.hpp"
 
@@ -101,6 +104,39 @@ TEST(Allocation, SolveAllocatesNothingAfterTheFirstCall) {
     }
     optimizer.reset();
     optimizer.solve(state, std::span(&constant, 1));  // first-step path as well
+  });
+  EXPECT_EQ(steady, 0);
+}
+
+// The options beyond the paper keep the control step allocation-free: history state,
+// offset estimate, a 3-member ensemble and the offset overload.
+TEST(Allocation, StepWithEveryOptionAllocatesNothingAfterTheFirstCall) {
+  TrainOptions options;
+  options.epochs = 2;
+  NetworkShape shape;
+  shape.state_layout = {3, 2};
+  shape.state_dim = shape.state_layout.state_dim();
+  shape.output_mode = OutputMode::kDelta;
+  const std::vector<StreamRow> stream = test::synthetic_stream(300, 1);
+  std::vector<Model> members;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    options.seed = seed;
+    members.push_back(train(stream, shape, options).model);
+  }
+  DdcOptimizer optimizer(Ensemble(std::move(members)), OptimizerParams{});
+  StateHistory history(shape.state_layout);
+  OffsetEstimator estimator;
+  const double target = 8.0;
+  const auto step = [&](std::size_t t) {
+    const std::span<const double> state = history.state(stream[t]);
+    const double offset = estimator.update(stream[t].velocity_kmh, target, 0.2);
+    const auto solution = optimizer.solve(state, std::span(&target, 1), std::span(&offset, 1));
+    estimator.record_prediction(solution.predicted_kmh);
+    history.push(stream[t]);
+  };
+  step(0);
+  const long steady = allocations_during([&] {
+    for (std::size_t t = 1; t < 30; ++t) step(t);
   });
   EXPECT_EQ(steady, 0);
 }

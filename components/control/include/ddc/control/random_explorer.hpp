@@ -42,6 +42,9 @@ class RandomExplorer final : public Controller {
   double step(const ControlContext& ctx) override;
 
   const RandomExplorerParams& params() const { return params_; }
+  /// Sets the command the next increment starts from (clipped to [u_min, u_max]) without
+  /// touching the generator, e.g. to release the pedal between exploration episodes.
+  void restart_command(double command_deg);
 
  private:
   RandomExplorerParams params_;

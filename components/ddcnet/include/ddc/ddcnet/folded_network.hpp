@@ -8,6 +8,7 @@
 ///   W' = diag(s) W,   b' = b − s ⊙ running_mean.
 /// The first layer absorbs x_std = (x − mean) / std:  W' ← W' diag(1/std),  b' ← b' − W' mean.
 /// The last layer absorbs y = std_out · ŷ + mean_out:  W' ← std_out W,  b' ← std_out b + mean_out.
+/// A delta model (OutputMode::kDelta) adds the velocity input back: y_k += x_0 for every k.
 
 #include <Eigen/Core>
 #include <vector>
@@ -46,6 +47,7 @@ class FoldedNetwork {
     Vector bias;        // out
   };
   std::vector<Layer> layers_;
+  bool delta_ = false;               // output is s − v_t: forward adds x row 0 back
   std::vector<Matrix> activations_;  // [l]: out_l × max_batch
   std::vector<Matrix> deltas_;       // [l]: dL/dz_l, out_l × max_batch
   Matrix input_gradient_;            // in × max_batch

@@ -60,7 +60,8 @@ class Model {
   Eigen::MatrixXd standardize_outputs(const Eigen::MatrixXd& raw) const;
 
   /// Evaluation-mode prediction in double, batch norm unfolded. inputs: input_size × m in
-  /// physical units (state, then commands in deg); returns output_size × m in km/h.
+  /// physical units (state, then commands in deg); returns output_size × m in km/h, always
+  /// absolute speeds (a kDelta model adds the velocity input, row 0, back).
   Eigen::MatrixXd predict(const Eigen::MatrixXd& inputs) const;
 
   /// One window: state (state_dim) and commands (horizon·command_dim, deg) → speeds [km/h].
@@ -77,6 +78,13 @@ class Model {
   TrainingMetadata metadata_;
 };
 
+/// What the network is trained to output for absolute speed targets: speeds_kmh itself, or
+/// for an OutputMode::kDelta shape speeds_kmh − inputs.row(0) (the velocity v_t of each
+/// window). inputs: input_size × m, speeds_kmh: output_size × m. The inverse of the add-back
+/// in Model::predict and FoldedNetwork::forward.
+Eigen::MatrixXd network_targets(const NetworkShape& shape, const Eigen::MatrixXd& inputs,
+                                const Eigen::MatrixXd& speeds_kmh);
+
 /// Writes the model file atomically: a temporary file in the same directory, fsync, rename
 /// over `path`, fsync of the directory. Throws ModelError naming the path on failure.
 void save_model(const Model& model, const std::string& path);
@@ -87,10 +95,13 @@ Model load_model(const std::string& path);
 
 /// The model file's bytes (format below), e.g. to send a model over DDS.
 ///
-/// Format version 1, little endian: magic "DDCNETMD", u32 version, u64 payload size, payload,
-/// u64 FNV-1a 64 of every byte before it. Payload: shape, standardization, layers (each:
-/// rows, cols, batch norm flag, W column-major, bias, [γ, running mean, running var]),
-/// metadata.
+/// Little endian: magic "DDCNETMD", u32 version, u64 payload size, payload, u64 FNV-1a 64 of
+/// every byte before it. Payload: shape, standardization, layers (each: rows, cols, batch norm
+/// flag, W column-major, bias, [γ, running mean, running var]), metadata.
+/// Version 2 adds, right after the shape's hidden widths: i32 state_layout.past_commands,
+/// i32 state_layout.past_speeds, u8 output_mode. A model with the paper's state layout and
+/// absolute outputs is written as version 1 (byte for byte as before, so older readers still
+/// load it); both versions are read.
 std::string serialize_model(const Model& model);
 
 /// Parses serialize_model's bytes; `source_name` (file path, topic) prefixes every error.

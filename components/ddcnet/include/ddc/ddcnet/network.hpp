@@ -20,19 +20,52 @@
 
 namespace ddc::ddcnet {
 
+/// The paper's initial state: (velocity_kmh, acceleration_mps2, joint_angle_deg,
+/// joint_velocity_dps) measured at tick t.
+inline constexpr int kMeasuredStateDim = 4;
+
+/// A richer initial state (DESIGN §5 "Beyond the paper"): the motor's delay and torque ramp
+/// make the four measured values non-Markov, so i_t may also carry recent history. With K past
+/// commands and M past speeds, i_t (state_dim = 4 + K + M) is laid out newest first:
+///   [v_t, a_t, θ_t, θ̇_t,  u_sent(t−1), …, u_sent(t−K),  v_{t−1}, …, v_{t−M}],
+/// where u_sent(r) is the command sent at tick r (the command_deg of stream row r, = u_{r+1})
+/// and v_r the velocity measured at tick r. Defaults (0, 0) are the paper's state.
+struct StateLayout {
+  int past_commands = 0;  ///< K ≥ 0: commands sent at ticks t−1 … t−K [deg]
+  int past_speeds = 0;    ///< M ≥ 0: velocities measured at ticks t−1 … t−M [km/h]
+
+  /// 4 + K + M, the state_dim a network with this layout has.
+  int state_dim() const { return kMeasuredStateDim + past_commands + past_speeds; }
+  /// Ticks of history a window needs before its tick t: max(K, M).
+  int history_ticks() const { return past_commands > past_speeds ? past_commands : past_speeds; }
+  bool empty() const { return past_commands == 0 && past_speeds == 0; }
+  bool operator==(const StateLayout&) const = default;
+};
+
+/// What the network's outputs mean.
+enum class OutputMode : std::uint8_t {
+  kAbsolute = 0,  ///< s_{t+k} [km/h] (the paper)
+  kDelta = 1,     ///< s_{t+k} − v_t [km/h]; predictions add v_t (state[0]) back
+};
+
 /// Sizes of the network. Input = state_dim + horizon·command_dim, laid out as
 /// [i_t (state_dim), u_{t+1} (command_dim), …, u_{t+N}]; output = horizon·output_dim, laid out
 /// as [s_{t+1} (output_dim), …, s_{t+N}].
 struct NetworkShape {
   int horizon = 30;     ///< N, prediction horizon [control ticks]
-  int state_dim = 4;    ///< N_i: (velocity, acceleration, ankle angle, ankle velocity)
+  int state_dim = 4;    ///< N_i: (velocity, acceleration, ankle angle, ankle velocity) + history
   int command_dim = 1;  ///< N_u: ankle pitch target
   int output_dim = 1;   ///< N_s: car velocity
   std::vector<int> hidden = {80, 50, 20};  ///< hidden layer widths (each: linear, BN, sigmoid)
+  /// History in i_t; when not empty, state_dim must be state_layout.state_dim().
+  StateLayout state_layout = {};
+  /// kDelta needs output_dim = 1 (the output is the velocity, state[0]).
+  OutputMode output_mode = OutputMode::kAbsolute;
 
   int input_size() const { return state_dim + horizon * command_dim; }
   int output_size() const { return horizon * output_dim; }
-  /// Throws ModelError naming the first size that is not ≥ 1.
+  /// Throws ModelError naming the first size that is not ≥ 1, a negative history count, a
+  /// state_dim that does not match a non-empty state_layout, or kDelta with output_dim ≠ 1.
   void validate() const;
   bool operator==(const NetworkShape&) const = default;
 };

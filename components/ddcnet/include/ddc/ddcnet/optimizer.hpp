@@ -13,6 +13,11 @@
 /// (no step if g = 0), then clip to [u_min, u_max].
 /// The first solve (and the first after reset()) starts from N_batch constant sequences,
 /// each one uniform random value in [u_min, u_max], and no warm-start copy.
+///
+/// Beyond the paper (each off by default): an Ensemble instead of one model, whose mean
+/// prediction s = (1/E) Σ_e s_e the loss uses (so g is the mean of the members' gradients);
+/// and an additive offset d_k (OffsetEstimator) on the prediction in the tracking term,
+/// mean_k (s_k + d_k − s*_k)².
 
 #include <cstdint>
 #include <memory>
@@ -23,6 +28,8 @@
 #include "ddc/ddcnet/model.hpp"
 
 namespace ddc::ddcnet {
+
+class Ensemble;  // ddc/ddcnet/ensemble.hpp
 
 /// Every number of the control step; defaults are the paper's.
 struct OptimizerParams {
@@ -45,14 +52,17 @@ class DdcOptimizer {
   /// Folds `model` (which must have command_dim = output_dim = 1) and preallocates everything
   /// a solve needs. Throws DdcNetError on bad parameters or an unsupported shape.
   DdcOptimizer(const Model& model, const OptimizerParams& params);
+  /// The same over an ensemble's mean prediction (one member = the constructor above).
+  DdcOptimizer(const Ensemble& ensemble, const OptimizerParams& params);
   ~DdcOptimizer();
   DdcOptimizer(DdcOptimizer&&) noexcept;
   DdcOptimizer& operator=(DdcOptimizer&&) noexcept;
 
   struct Solution {
     std::span<const double> commands_deg;   ///< u_{t+1..t+N}; send commands_deg[0]
-    std::span<const double> predicted_kmh;  ///< s_{t+1..t+N} the network predicts for them
-    double loss;                            ///< L of the returned sequence
+    std::span<const double> predicted_kmh;  ///< s_{t+1..t+N} the network (ensemble mean)
+                                            ///< predicts for them, without the offset
+    double loss;                            ///< L of the returned sequence (with the offset)
   };
 
   /// One control step. state: state_dim values (velocity_kmh, acceleration_mps2,
@@ -60,6 +70,13 @@ class DdcOptimizer {
   /// t+k+1) or one value meaning constant. The spans stay valid until the next solve.
   /// Allocation-free after the first call. Throws DdcNetError on wrong sizes or non-finite input.
   Solution solve(std::span<const double> state, std::span<const double> target_kmh);
+
+  /// The same with an offset added to the prediction in the tracking term: offset_kmh holds
+  /// horizon values ([k] for s_{t+k+1}), one value meaning constant, or none (= the paper).
+  /// Allocation-free after the first call. Throws DdcNetError on wrong sizes or non-finite
+  /// values.
+  Solution solve(std::span<const double> state, std::span<const double> target_kmh,
+                 std::span<const double> offset_kmh);
 
   /// Forget the warm start: the next solve is a first step.
   void reset();
@@ -70,9 +87,13 @@ class DdcOptimizer {
 
   /// Hot swap the network between steps; keeps the warm start if the horizon is unchanged.
   void set_model(const Model& model);
+  /// Hot swap to an ensemble (same rule for the warm start).
+  void set_model(const Ensemble& ensemble);
 
   const OptimizerParams& params() const { return params_; }
   int horizon() const;
+  /// Members whose mean the loss uses (1 for a single model).
+  int ensemble_size() const;
 
  private:
   class Impl;

@@ -15,15 +15,19 @@ namespace ddc::ddcnet {
 
 /// Training windows in physical units, one per column.
 /// Window t: inputs = [i_t = (velocity, acceleration, joint angle, joint velocity) of row t,
-/// command of rows t … t+N−1 (u_{t+1..t+N})]; targets = velocity of rows t+1 … t+N.
-/// R rows give R − N windows, in time order.
+/// then (shape.state_layout) the command of rows t−1 … t−K and the velocity of rows
+/// t−1 … t−M, then the command of rows t … t+N−1 (u_{t+1..t+N})]; targets = velocity of rows
+/// t+1 … t+N, always absolute speeds (train() converts them for a delta model).
+/// Windows start at t = max(K, M), so every history value is a recorded one: R rows give
+/// R − N − max(K, M) windows (R − N for the paper's state), in time order.
 struct Windows {
   Eigen::MatrixXd inputs;   ///< input_size × windows
   Eigen::MatrixXd targets;  ///< output_size × windows [km/h]
 };
 
-/// Builds the windows. Needs shape.state_dim = 4, command_dim = 1, output_dim = 1 (what the
-/// stream holds) and at least horizon + 1 rows; throws TrainError otherwise.
+/// Builds the windows. Needs shape.state_dim = 4 + K + M, command_dim = 1, output_dim = 1
+/// (what the stream holds) and at least max(K, M) + horizon + 1 rows; throws TrainError
+/// otherwise.
 Windows make_windows(const std::vector<StreamRow>& stream, const NetworkShape& shape);
 
 struct TrainOptions {

@@ -1,0 +1,76 @@
+#include "ddc/ddcnet/offset_estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <string>
+
+#include "ddc/ddcnet/error.hpp"
+
+namespace ddc::ddcnet {
+namespace {
+
+[[noreturn]] void fail(const char* name, double value, const char* condition) {
+  std::ostringstream message;
+  message << "offset: " << name << " = " << value << ": must be " << condition;
+  throw DdcNetError(message.str());
+}
+
+}  // namespace
+
+void OffsetParams::validate() const {
+  if (!(std::isfinite(time_constant_s) && time_constant_s > 0))
+    fail("time_constant_s", time_constant_s, "> 0");
+  if (!(std::isfinite(max_offset_kmh) && max_offset_kmh >= 0))
+    fail("max_offset_kmh", max_offset_kmh, ">= 0");
+  if (prediction_lag_ticks < 1) fail("prediction_lag_ticks", prediction_lag_ticks, ">= 1");
+  if (!(std::isfinite(ki_per_s) && ki_per_s >= 0)) fail("ki_per_s", ki_per_s, ">= 0");
+  if (!(std::isfinite(max_integral_kmh) && max_integral_kmh >= 0))
+    fail("max_integral_kmh", max_integral_kmh, ">= 0");
+}
+
+OffsetEstimator::OffsetEstimator(const OffsetParams& params) : params_(params) {
+  params_.validate();
+  predictions_kmh_.resize(static_cast<std::size_t>(params_.prediction_lag_ticks));
+}
+
+void OffsetEstimator::reset() {
+  recorded_ = 0;
+  disturbance_kmh_ = 0;
+  integral_kmh_ = 0;
+}
+
+double OffsetEstimator::update(double measured_kmh, double target_kmh, double dt_s) {
+  if (!std::isfinite(measured_kmh)) fail("measured_kmh", measured_kmh, "finite");
+  if (!std::isfinite(target_kmh)) fail("target_kmh", target_kmh, "finite");
+  if (!(std::isfinite(dt_s) && dt_s > 0)) fail("dt_s", dt_s, "> 0");
+  const long k = params_.prediction_lag_ticks;
+  if (recorded_ >= k) {
+    // The solve k ticks ago stored its prediction for this tick in the slot now due.
+    const double predicted = predictions_kmh_[static_cast<std::size_t>(recorded_ % k)];
+    const double residual = measured_kmh - predicted;
+    const double gain = dt_s / (params_.time_constant_s + dt_s);  // backward Euler
+    disturbance_kmh_ += gain * (residual - disturbance_kmh_);
+    disturbance_kmh_ =
+        std::clamp(disturbance_kmh_, -params_.max_offset_kmh, params_.max_offset_kmh);
+  }
+  if (params_.ki_per_s > 0) {
+    integral_kmh_ += params_.ki_per_s * (target_kmh - measured_kmh) * dt_s;
+    integral_kmh_ = std::clamp(integral_kmh_, -params_.max_integral_kmh, params_.max_integral_kmh);
+  }
+  return offset_kmh();
+}
+
+void OffsetEstimator::record_prediction(std::span<const double> predicted_kmh) {
+  const auto k = static_cast<std::size_t>(params_.prediction_lag_ticks);
+  if (predicted_kmh.size() < k) {
+    throw DdcNetError("offset: record_prediction got " + std::to_string(predicted_kmh.size()) +
+                      " predictions, prediction_lag_ticks needs >= " + std::to_string(k));
+  }
+  const double value = predicted_kmh[k - 1];
+  if (!std::isfinite(value)) fail("predicted_kmh[k-1]", value, "finite");
+  predictions_kmh_[static_cast<std::size_t>(recorded_) % k] = value;
+  ++recorded_;
+}
+
+}  // namespace ddc::ddcnet
