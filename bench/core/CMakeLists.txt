@@ -1,1 +1,3 @@
-# placeholder: filled in by the owner of bench/core
+# bench_runtime: two-process round trips through the ddc runtime vs bare Fast DDS (UDP loopback, SHM).
+add_executable(bench_runtime bench_runtime.cpp)
+target_link_libraries(bench_runtime PRIVATE ddc_runtime benchmark::benchmark ddc_warnings)

@@ -16,3 +16,23 @@ target_link_libraries(ddc_core
   PRIVATE yaml-cpp ddc_warnings
 )
 
+# --- ddc_runtime (DDS) ---
+# Owned by core-dds; everything below this line is theirs.
+add_library(ddc_runtime
+  src/runtime/context.cpp
+  src/runtime/convert.cpp
+  src/runtime/endpoint.cpp
+  src/runtime/executor.cpp
+  src/runtime/names.cpp
+  src/runtime/node.cpp
+  src/runtime/run_node.cpp
+)
+add_library(ddc::runtime ALIAS ddc_runtime)
+target_include_directories(ddc_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ddc_runtime
+  PUBLIC ddc_core ddc_types fastrtps fastcdr Threads::Threads
+  PRIVATE ddc_warnings
+)
+
+add_executable(ddc_example_talker examples/talker.cpp)
+target_link_libraries(ddc_example_talker PRIVATE ddc_runtime ddc_warnings)

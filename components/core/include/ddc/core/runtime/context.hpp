@@ -1,0 +1,103 @@
+#pragma once
+/// @file
+/// A Context owns one DomainParticipant and the entities nodes share in it (publisher,
+/// subscriber, topics, registered types). Several nodes may live in one Context; each process
+/// usually has one. Create it first and destroy it last (nodes keep it alive).
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "ddc/core/runtime/qos.hpp"
+
+namespace ddc::core {
+
+/// A DDS entity could not be created (bad QoS, conflicting type, transport problem...).
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The transport of the participant.
+enum class Transport : std::uint8_t {
+  Default,      ///< Fast DDS builtin (UDPv4 + SHM), or what FASTRTPS_DEFAULT_PROFILES_FILE says
+  UdpLoopback,  ///< UDPv4 restricted to 127.0.0.1 only
+  Shm,          ///< shared memory only
+};
+
+struct ContextOptions {
+  /// Domain id; unset = $ROS_DOMAIN_ID, or 0 when that is unset.
+  std::optional<int> domain_id;
+  /// Participant name shown in discovery (e.g. the process's main node name).
+  std::string name = "ddc";
+  Transport transport = Transport::Default;
+  /// Fast DDS data-sharing between processes on one host (DataSharing AUTO). Turn it off to
+  /// measure a transport: it bypasses the configured one for plain types.
+  bool data_sharing = true;
+  /// Period of the participant announcements; the Fast DDS default of 3 s makes a lost initial
+  /// announcement cost ~3 s of discovery.
+  std::chrono::milliseconds announcement_period{1000};
+  /// How long a silent participant (killed, unplugged) stays matched; its readers and writers
+  /// unmatch after this, which ends pending service calls to it. Fast DDS's default is 20 s.
+  std::chrono::milliseconds lease_duration{5000};
+  /// Forwarded to the participant listener as on_publisher/subscriber/participant_discovery
+  /// (for tools); it must outlive the Context.
+  eprosima::fastdds::dds::DomainParticipantListener* discovery_listener = nullptr;
+};
+
+/// Domain id from $ROS_DOMAIN_ID (0 when unset). @throws DdsError when it is not 0..232.
+int domain_id_from_environment();
+
+class Context : public std::enable_shared_from_this<Context> {
+ public:
+  /// @throws DdsError when the participant cannot be created.
+  static std::shared_ptr<Context> create(ContextOptions options = {});
+  ~Context();
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+
+  int domain_id() const { return domain_id_; }
+  const ContextOptions& options() const { return options_; }
+  eprosima::fastdds::dds::DomainParticipant& participant() { return *participant_; }
+  eprosima::fastdds::dds::Publisher& publisher() { return *publisher_; }
+  eprosima::fastdds::dds::Subscriber& subscriber() { return *subscriber_; }
+
+  /// A Topic shared by every writer and reader of @p dds_name in this participant (DDS allows
+  /// one Topic object per name). Registers @p type on first use. @throws DdsError when the
+  /// name is already used with another type.
+  std::shared_ptr<eprosima::fastdds::dds::Topic> topic(const std::string& dds_name,
+                                                       eprosima::fastdds::dds::TypeSupport type);
+
+  eprosima::fastdds::dds::DataWriterQos writer_qos(const QosProfile& profile) const;
+  eprosima::fastdds::dds::DataReaderQos reader_qos(const QosProfile& profile) const;
+
+ private:
+  explicit Context(ContextOptions options);
+
+  ContextOptions options_;
+  int domain_id_ = 0;
+  std::unique_ptr<eprosima::fastdds::dds::DomainParticipantListener> listener_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::recursive_mutex mutex_;  // guards topics_ and types_ (recursive: a Topic deleter may run under it)
+  std::map<std::string, std::weak_ptr<eprosima::fastdds::dds::Topic>, std::less<>> topics_;
+  std::map<std::string, eprosima::fastdds::dds::TypeSupport, std::less<>> types_;
+};
+
+}  // namespace ddc::core

@@ -1,0 +1,109 @@
+#pragma once
+/// @file
+/// One thread that runs a node's callbacks one at a time (subscriptions, services, timers,
+/// lifecycle transitions), so node code needs no locks.
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace ddc::core {
+
+class Executor;
+
+/// A periodic callback on an Executor; cancelled when destroyed (hold it as a std::shared_ptr,
+/// as rclcpp does). Wall timers use the steady clock; sim timers fire when the sim time passed
+/// to Executor::advance_sim_time() reaches their deadline.
+class Timer {
+ public:
+  ~Timer();
+  Timer(const Timer&) = delete;
+  Timer& operator=(const Timer&) = delete;
+  /// Stops the timer; the callback will not start again (idempotent, any thread).
+  void cancel();
+  std::chrono::nanoseconds period() const { return period_; }
+
+ private:
+  friend class Executor;
+  struct State;
+  Timer(std::shared_ptr<State> state, std::chrono::nanoseconds period)
+      : state_(std::move(state)), period_(period) {}
+  std::shared_ptr<State> state_;
+  std::chrono::nanoseconds period_;
+};
+
+class Executor {
+ public:
+  explicit Executor(std::string thread_name);
+  ~Executor();  ///< stop()
+  Executor(const Executor&) = delete;
+  Executor& operator=(const Executor&) = delete;
+
+  /// Starts the thread; tasks posted before start() run then, in order.
+  void start();
+  /// Lets the running callback finish, then joins the thread; queued tasks are dropped.
+  /// Must not be called from the executor thread.
+  void stop();
+  bool running() const;
+  /// True on the thread that is running one of this executor's callbacks right now (the
+  /// executor thread, or a DDS thread inside try_run_inline()).
+  bool in_callback() const;
+
+  /// Queues @p task (any thread). Exceptions it throws are caught and reported to the error
+  /// handler.
+  void post(std::function<void()> task);
+
+  /// Runs @p task now on the calling thread when no other callback of this executor is running
+  /// (still serialised with all of them), else returns false without blocking. For low-latency
+  /// dispatch from DDS listener threads.
+  bool try_run_inline(const std::function<void()>& task);
+
+  /// Runs @p task on the executor thread and waits for it, up to @p timeout. Runs it inline
+  /// when called from one of this executor's callbacks or when the executor is not running.
+  /// @return false when it did not complete in time (it may still run later).
+  bool run_sync(const std::function<void()>& task, std::chrono::nanoseconds timeout);
+
+  /// Every @p period on the steady clock, first after one period.
+  std::shared_ptr<Timer> add_wall_timer(std::chrono::nanoseconds period, std::function<void()> callback);
+  /// Every @p period of sim time, first at @p now_ns + period. When the sim time jumps over
+  /// several periods the callback runs once and the next deadline is the first one after it.
+  std::shared_ptr<Timer> add_sim_timer(std::chrono::nanoseconds period, std::int64_t now_ns,
+                                       std::function<void()> callback);
+  /// Fires due sim timers; call on the executor thread when the sim time advances.
+  void advance_sim_time(std::int64_t now_ns);
+
+  /// Called with the text of an exception a task threw (default: ignored).
+  void set_error_handler(std::function<void(const std::string&)> handler);
+
+ private:
+  using SteadyTime = std::chrono::steady_clock::time_point;
+  void run();
+  void run_guarded(const std::function<void()>& task);
+  std::shared_ptr<Timer> add_timer(bool sim, std::chrono::nanoseconds period, std::int64_t first_ns,
+                                   std::function<void()> callback);
+  /// Runs due wall timers; returns the earliest next deadline (or max). Executor thread only.
+  SteadyTime fire_wall_timers();
+
+  /// Held while any callback of this executor runs: serialises the executor thread with
+  /// try_run_inline() callers.
+  std::mutex callback_mutex_;
+  std::string thread_name_;
+  std::function<void(const std::string&)> on_error_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<std::function<void()>> tasks_;
+  std::vector<std::shared_ptr<Timer::State>> timers_;
+  bool stop_ = false;
+  bool timers_changed_ = false;  ///< wakes the thread to recompute its timer deadline
+  bool started_ = false;
+  std::thread thread_;
+};
+
+}  // namespace ddc::core

@@ -1,0 +1,163 @@
+#include "ddc/core/runtime/context.hpp"
+
+#include <cstdlib>
+#include <string>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+
+namespace ddc::core {
+
+namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+
+/// Forwards discovery callbacks to a tool's listener. Installed with a mask without
+/// data_on_readers: the participant listener's on_data_on_readers would otherwise swallow
+/// every reader's on_data_available (Fast DDS 2.9).
+class ForwardingListener : public fdds::DomainParticipantListener {
+ public:
+  explicit ForwardingListener(fdds::DomainParticipantListener* target) : target_(target) {}
+  void on_participant_discovery(fdds::DomainParticipant* p,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (target_ != nullptr) target_->on_participant_discovery(p, std::move(info));
+  }
+  void on_subscriber_discovery(fdds::DomainParticipant* p,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    if (target_ != nullptr) target_->on_subscriber_discovery(p, std::move(info));
+  }
+  void on_publisher_discovery(fdds::DomainParticipant* p,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (target_ != nullptr) target_->on_publisher_discovery(p, std::move(info));
+  }
+
+ private:
+  fdds::DomainParticipantListener* target_;
+};
+
+eprosima::fastrtps::Duration_t to_duration(std::chrono::nanoseconds ns) {
+  const auto s = std::chrono::duration_cast<std::chrono::seconds>(ns);
+  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(s.count()), static_cast<uint32_t>((ns - s).count()));
+}
+
+template <class Qos>
+void apply_profile(Qos& q, const QosProfile& profile, bool data_sharing) {
+  q.reliability().kind = profile.reliability == Reliability::Reliable
+                             ? fdds::RELIABLE_RELIABILITY_QOS
+                             : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  q.durability().kind = profile.durability == Durability::TransientLocal
+                            ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS
+                            : fdds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = profile.depth;
+  if (!data_sharing) q.data_sharing().off();
+}
+
+}  // namespace
+
+int domain_id_from_environment() {
+  const char* text = std::getenv("ROS_DOMAIN_ID");
+  if (text == nullptr || *text == '\0') return 0;
+  char* end = nullptr;
+  const long id = std::strtol(text, &end, 10);
+  if (*end != '\0' || id < 0 || id > 232) {
+    throw DdsError(std::string("ROS_DOMAIN_ID = '") + text + "': must be an integer in [0, 232]");
+  }
+  return static_cast<int>(id);
+}
+
+std::shared_ptr<Context> Context::create(ContextOptions options) {
+  return std::shared_ptr<Context>(new Context(std::move(options)));
+}
+
+Context::Context(ContextOptions options) : options_(std::move(options)) {
+  domain_id_ = options_.domain_id ? *options_.domain_id : domain_id_from_environment();
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  // Applies FASTRTPS_DEFAULT_PROFILES_FILE (e.g. config/dds/udp_loopback.xml) to the defaults.
+  factory->load_profiles();
+  fdds::DomainParticipantQos pqos = factory->get_default_participant_qos();
+  pqos.name(options_.name);
+  auto& discovery = pqos.wire_protocol().builtin.discovery_config;
+  discovery.leaseDuration_announcementperiod = to_duration(options_.announcement_period);
+  discovery.leaseDuration = to_duration(options_.lease_duration);
+  switch (options_.transport) {
+    case Transport::Default:
+      break;
+    case Transport::UdpLoopback: {
+      auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+      udp->interfaceWhiteList.emplace_back("127.0.0.1");
+      pqos.transport().user_transports = {udp};
+      pqos.transport().use_builtin_transports = false;
+      break;
+    }
+    case Transport::Shm:
+      pqos.transport().user_transports = {
+          std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>()};
+      pqos.transport().use_builtin_transports = false;
+      break;
+  }
+  listener_ = std::make_unique<ForwardingListener>(options_.discovery_listener);
+  participant_ = factory->create_participant(
+      static_cast<fdds::DomainId_t>(domain_id_), pqos, listener_.get(),
+      fdds::StatusMask::all() >> fdds::StatusMask::data_on_readers());
+  if (participant_ == nullptr) {
+    throw DdsError("cannot create a DomainParticipant on domain " + std::to_string(domain_id_) +
+                   " (check FASTRTPS_DEFAULT_PROFILES_FILE and the transport)");
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    participant_->delete_contained_entities();
+    factory->delete_participant(participant_);
+    throw DdsError("cannot create the DDS publisher/subscriber");
+  }
+}
+
+Context::~Context() {
+  // Nodes (and with them every writer, reader and topic) are gone: they hold the Context.
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+std::shared_ptr<fdds::Topic> Context::topic(const std::string& dds_name, fdds::TypeSupport type) {
+  std::lock_guard lock(mutex_);
+  const std::string type_name = type.get_type_name();
+  if (auto it = topics_.find(dds_name); it != topics_.end()) {
+    if (auto existing = it->second.lock()) {
+      if (existing->get_type_name() != type_name) {
+        throw DdsError("topic " + dds_name + " is used with type " + existing->get_type_name() +
+                       " in this process; cannot use it with " + type_name);
+      }
+      return existing;
+    }
+  }
+  if (types_.find(type_name) == types_.end()) {
+    if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("cannot register type " + type_name);
+    }
+    types_.emplace(type_name, type);
+  }
+  fdds::Topic* raw = participant_->create_topic(dds_name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  if (raw == nullptr) throw DdsError("cannot create topic " + dds_name + " of type " + type_name);
+  std::shared_ptr<fdds::Topic> shared(raw, [this](fdds::Topic* t) {
+    std::lock_guard deleter_lock(mutex_);
+    participant_->delete_topic(t);
+  });
+  topics_[dds_name] = shared;
+  return shared;
+}
+
+fdds::DataWriterQos Context::writer_qos(const QosProfile& profile) const {
+  fdds::DataWriterQos q = publisher_->get_default_datawriter_qos();
+  apply_profile(q, profile, options_.data_sharing);
+  return q;
+}
+
+fdds::DataReaderQos Context::reader_qos(const QosProfile& profile) const {
+  fdds::DataReaderQos q = subscriber_->get_default_datareader_qos();
+  apply_profile(q, profile, options_.data_sharing);
+  return q;
+}
+
+}  // namespace ddc::core

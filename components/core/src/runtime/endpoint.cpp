@@ -1,0 +1,96 @@
+#include "ddc/core/runtime/endpoint.hpp"
+
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/rtps/common/InstanceHandle.h>
+
+namespace ddc::core::detail {
+
+namespace fdds = eprosima::fastdds::dds;
+
+class WriterEntity::Listener : public fdds::DataWriterListener {
+ public:
+  explicit Listener(std::function<void(const Guid&)> matched) : on_matched(std::move(matched)) {}
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& status) override {
+    const Guid reader = eprosima::fastrtps::rtps::iHandle2GUID(status.last_subscription_handle);
+    {
+      std::lock_guard lock(mutex);
+      if (status.current_count_change > 0) readers.insert(reader);
+      if (status.current_count_change < 0) readers.erase(reader);
+    }
+    if (status.current_count_change > 0 && on_matched) on_matched(reader);
+  }
+  std::function<void(const Guid&)> on_matched;
+  mutable std::mutex mutex;
+  std::set<Guid> readers;
+};
+
+WriterEntity::WriterEntity(std::shared_ptr<Context> context, const std::string& dds_topic,
+                           fdds::TypeSupport type, const QosProfile& qos,
+                           std::function<void(const Guid&)> on_reader_matched)
+    : context_(std::move(context)),
+      topic_name_(dds_topic),
+      listener_(std::make_unique<Listener>(std::move(on_reader_matched))) {
+  topic_ = context_->topic(dds_topic, type);
+  writer_ = context_->publisher().create_datawriter(topic_.get(), context_->writer_qos(qos),
+                                                    listener_.get(),
+                                                    fdds::StatusMask::publication_matched());
+  if (writer_ == nullptr) throw DdsError("cannot create a writer on " + dds_topic);
+}
+
+WriterEntity::~WriterEntity() { context_->publisher().delete_datawriter(writer_); }
+
+bool WriterEntity::write(const void* sample) {
+  // write() takes a non-const pointer but does not modify the sample.
+  return writer_->write(const_cast<void*>(sample));
+}
+
+int WriterEntity::matched() const {
+  std::lock_guard lock(listener_->mutex);
+  return static_cast<int>(listener_->readers.size());
+}
+
+bool WriterEntity::matched_with(const Guid& reader_guid) const {
+  std::lock_guard lock(listener_->mutex);
+  return listener_->readers.count(reader_guid) != 0;
+}
+
+class ReaderEntity::Listener : public fdds::DataReaderListener {
+ public:
+  Listener(std::function<void()> data, std::function<void(int)> match)
+      : on_data(std::move(data)), on_match(std::move(match)) {}
+  void on_data_available(fdds::DataReader*) override {
+    if (on_data) on_data();
+  }
+  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& status) override {
+    matched.store(status.current_count);
+    if (on_match) on_match(status.current_count);
+  }
+  std::function<void()> on_data;
+  std::function<void(int)> on_match;
+  std::atomic<int> matched{0};
+};
+
+ReaderEntity::ReaderEntity(std::shared_ptr<Context> context, const std::string& dds_topic,
+                           fdds::TypeSupport type, const QosProfile& qos,
+                           std::function<void()> on_data, std::function<void(int)> on_match)
+    : context_(std::move(context)),
+      topic_name_(dds_topic),
+      listener_(std::make_unique<Listener>(std::move(on_data), std::move(on_match))) {
+  topic_ = context_->topic(dds_topic, type);
+  reader_ = context_->subscriber().create_datareader(
+      topic_.get(), context_->reader_qos(qos), listener_.get(),
+      fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
+  if (reader_ == nullptr) throw DdsError("cannot create a reader on " + dds_topic);
+}
+
+ReaderEntity::~ReaderEntity() {
+  reader_->set_listener(nullptr);
+  context_->subscriber().delete_datareader(reader_);
+}
+
+Guid ReaderEntity::guid() const { return reader_->guid(); }
+
+int ReaderEntity::matched() const { return listener_->matched.load(); }
+
+}  // namespace ddc::core::detail

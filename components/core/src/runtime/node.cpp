@@ -1,0 +1,310 @@
+#include "ddc/core/runtime/node.hpp"
+
+#include <algorithm>
+#include <set>
+
+#include "ddc/core/runtime/convert.hpp"
+
+namespace ddc::core {
+
+namespace {
+
+using namespace std::chrono_literals;
+
+std::string validated(std::string name) {
+  validate_node_name(name);
+  return name;
+}
+
+State goal_of(Transition t) {
+  switch (t) {
+    case Transition::Configure: return State::Inactive;
+    case Transition::Cleanup: return State::Unconfigured;
+    case Transition::Activate: return State::Active;
+    case Transition::Deactivate: return State::Inactive;
+    case Transition::UnconfiguredShutdown:
+    case Transition::InactiveShutdown:
+    case Transition::ActiveShutdown: return State::Finalized;
+    default: return State::Unknown;
+  }
+}
+
+/// ROS 2 list_parameters: names under any of @p prefixes (all when empty), at most @p depth
+/// segments below the prefix (0 = any); `prefixes` of the result are the parents of the names.
+rcl_interfaces::msg::ListParametersResult list_parameters(const ParameterStore& store,
+                                                          const std::vector<std::string>& prefixes,
+                                                          std::uint64_t depth) {
+  std::set<std::string> names;
+  auto add_under = [&](const std::string& prefix) {
+    for (const std::string& n : store.list(prefix)) {
+      const std::string_view rest = prefix.empty() ? std::string_view(n)
+                                                   : std::string_view(n).substr(std::min(n.size(), prefix.size() + 1));
+      const auto segments = static_cast<std::uint64_t>(std::count(rest.begin(), rest.end(), '.') + 1);
+      if (depth == 0 || segments <= depth) names.insert(n);
+    }
+  };
+  if (prefixes.empty()) add_under("");
+  for (const std::string& p : prefixes) add_under(p);
+  rcl_interfaces::msg::ListParametersResult result;
+  std::set<std::string> parents;
+  for (const std::string& n : names) {
+    result.names().push_back(n);
+    if (const auto dot = n.rfind('.'); dot != std::string::npos) parents.insert(n.substr(0, dot));
+  }
+  result.prefixes().assign(parents.begin(), parents.end());
+  return result;
+}
+
+}  // namespace
+
+Node::Node(std::shared_ptr<Context> context, NodeOptions options)
+    : context_(std::move(context)),
+      name_(validated(std::move(options.name))),
+      logger_(name_),
+      executor_(name_),
+      parameter_events_(context_, dds_topic_name("parameter_events"), qos::kEvent),
+      transition_events_(context_, dds_topic_name(name_ + "/transition_event"), qos::kEvent),
+      diagnostics_(context_, dds_topic_name("diagnostics"), qos::kEvent),
+      parameters_(name_),
+      machine_(lifecycle_callbacks(), [this](const TransitionEvent& e) { on_transition(e); }) {
+  executor_.set_error_handler([this](const std::string& what) { logger_.error("callback failed: " + what); });
+  parameters_.on_event([this](const ParameterEvent& event) {
+    rcl_interfaces::msg::ParameterEvent msg;
+    msg.stamp(now());
+    msg.node("/" + event.node);
+    for (const auto& p : event.new_parameters) msg.new_parameters().push_back(to_msg(p));
+    for (const auto& p : event.changed_parameters) msg.changed_parameters().push_back(to_msg(p));
+    for (const auto& p : event.deleted_parameters) msg.deleted_parameters().push_back(to_msg(p));
+    parameter_events_.publish(msg);
+  });
+  parameters_.set_overrides(std::move(options.parameter_overrides));
+  use_sim_time_ = declare<bool>(ParameterSpec("use_sim_time", "follow the `clock` topic instead of the wall clock")
+                                    .constraints("fixed at start")
+                                    .read_only_value(),
+                                false);
+  if (use_sim_time_) {
+    clock_ = std::make_shared<Subscription<rosgraph_msgs::msg::Clock>>(
+        context_, dds_topic_name("clock"), qos::kClock,
+        [this](const rosgraph_msgs::msg::Clock& c) {
+          const std::int64_t t = from_time_msg(c.clock());
+          // Sim time only moves forward; an older sample (reordering, a restarted sim) is ignored.
+          if (t <= sim_now_ns_.load()) return;
+          sim_now_ns_.store(t);
+          executor_.advance_sim_time(t);
+        },
+        &executor_);
+  }
+  create_services();
+  diagnostic_timer_ = executor_.add_wall_timer(1s, [this] { publish_diagnostics(); });
+}
+
+Node::~Node() { stop(); }
+
+void Node::start() {
+  if (executor_.running()) return;
+  for (const ParameterOverride& unused : parameters_.unused_overrides()) {
+    logger_.warn("parameter '" + unused.parameter.name + "' (" + unused.source + ") is not declared by this node");
+  }
+  executor_.start();
+  executor_.post([this] { publish_diagnostics(); });
+}
+
+void Node::stop() { executor_.stop(); }
+
+CallbackReturn Node::on_configure(State) { return CallbackReturn::Success; }
+CallbackReturn Node::on_activate(State) { return CallbackReturn::Success; }
+CallbackReturn Node::on_deactivate(State) { return CallbackReturn::Success; }
+CallbackReturn Node::on_cleanup(State) { return CallbackReturn::Success; }
+CallbackReturn Node::on_shutdown(State) { return CallbackReturn::Success; }
+CallbackReturn Node::on_error(State) { return CallbackReturn::Success; }
+
+LifecycleStateMachine::Callbacks Node::lifecycle_callbacks() {
+  // Virtual calls through `this`: the machine only runs transitions after construction.
+  return {
+      .on_configure = [this](State s) { return on_configure(s); },
+      .on_cleanup = [this](State s) { return on_cleanup(s); },
+      .on_activate = [this](State s) { return on_activate(s); },
+      .on_deactivate = [this](State s) { return on_deactivate(s); },
+      .on_shutdown = [this](State s) { return on_shutdown(s); },
+      .on_error = [this](State s) { return on_error(s); },
+  };
+}
+
+void Node::on_transition(const TransitionEvent& event) {
+  // Lifecycle publishers send while activating (so on_activate may publish) and while active.
+  active_->store(event.goal == State::Activating || event.goal == State::Active, std::memory_order_release);
+  ddc_msgs::msg::TransitionEvent msg;
+  msg.timestamp(static_cast<std::uint64_t>(now_ns()));
+  msg.transition().id(event.transition_id);
+  msg.transition().label(event.transition_label);
+  msg.start_state(to_msg(event.start));
+  msg.goal_state(to_msg(event.goal));
+  msg.reason(event.reason);
+  transition_events_.publish(msg);
+  if (is_primary(event.goal)) {
+    std::string text = std::string(label(event.start)) + " -> " + std::string(label(event.goal));
+    if (!event.reason.empty()) text += ": " + event.reason;
+    if (event.start == State::ErrorProcessing || !event.reason.empty()) logger_.warn(text);
+    else logger_.info(text);
+    publish_diagnostics();
+  }
+}
+
+TransitionResult Node::trigger(Transition transition) {
+  TransitionResult result;
+  const bool finished = executor_.run_sync([&] { result = machine_.trigger(transition); }, kTransitionTimeout);
+  if (!finished) {
+    result.accepted = false;
+    result.state = machine_.state();
+    result.reason = "transition '" + std::string(label(transition)) + "' did not finish within " +
+                    std::to_string(kTransitionTimeout.count()) + " s";
+  }
+  return result;
+}
+
+TransitionResult Node::raise_error(std::string reason) {
+  TransitionResult result;
+  executor_.run_sync([&] { result = machine_.raise_error(std::move(reason)); }, kTransitionTimeout);
+  return result;
+}
+
+std::shared_ptr<Timer> Node::create_timer(std::chrono::nanoseconds period, std::function<void()> callback) {
+  if (use_sim_time_) return executor_.add_sim_timer(period, sim_now_ns_.load(), std::move(callback));
+  return executor_.add_wall_timer(period, std::move(callback));
+}
+
+std::int64_t Node::now_ns() const {
+  if (use_sim_time_) return sim_now_ns_.load();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+builtin_interfaces::msg::Time Node::now() const { return to_time_msg(now_ns()); }
+
+void Node::set_diagnostic(DiagnosticLevel level, std::string message,
+                          std::vector<std::pair<std::string, std::string>> values) {
+  {
+    std::lock_guard lock(diagnostic_mutex_);
+    if (level == diagnostic_level_ && message == diagnostic_message_ && values == diagnostic_values_) return;
+    diagnostic_level_ = level;
+    diagnostic_message_ = std::move(message);
+    diagnostic_values_ = std::move(values);
+  }
+  publish_diagnostics();
+}
+
+void Node::publish_diagnostics() {
+  diagnostic_msgs::msg::DiagnosticStatus status;
+  {
+    std::lock_guard lock(diagnostic_mutex_);
+    status.level(static_cast<std::uint8_t>(diagnostic_level_));
+    status.message(diagnostic_message_);
+    for (const auto& [key, value] : diagnostic_values_) {
+      diagnostic_msgs::msg::KeyValue kv;
+      kv.key(key);
+      kv.value(value);
+      status.values().push_back(kv);
+    }
+  }
+  status.name(name_);
+  diagnostic_msgs::msg::KeyValue state_kv;
+  state_kv.key("state");
+  state_kv.value(std::string(label(machine_.state())));
+  status.values().push_back(state_kv);
+  diagnostic_msgs::msg::DiagnosticArray array;
+  array.header().stamp(now());
+  array.status().push_back(status);
+  diagnostics_.publish(array);
+}
+
+void Node::create_services() {
+  using namespace ddc_srvs::srv;
+  auto add = [this]<class Req, class Rep>(const char* service, std::function<Rep(const Req&)> handler) {
+    services_.push_back(create_service<Req, Rep>(std::string("~/") + service, std::move(handler)));
+  };
+  add.operator()<GetState_Request, GetState_Response>("get_state", [this](const GetState_Request&) {
+    GetState_Response reply;
+    reply.current_state(to_msg(machine_.state()));
+    return reply;
+  });
+  add.operator()<ChangeState_Request, ChangeState_Response>("change_state", [this](const ChangeState_Request& req) {
+    ChangeState_Response reply;
+    std::optional<Transition> transition;
+    const auto id = req.transition().id();
+    if (id >= static_cast<std::uint8_t>(Transition::Configure) &&
+        id <= static_cast<std::uint8_t>(Transition::ActiveShutdown)) {
+      transition = static_cast<Transition>(id);
+    } else if (id == 0) {
+      transition = transition_from_label(req.transition().label(), machine_.state());
+    }
+    if (!transition) {
+      reply.success(false);
+      reply.reason("unknown transition (id " + std::to_string(id) + ", label '" + req.transition().label() +
+                   "'); use configure, cleanup, activate, deactivate, shutdown or ids 1..7");
+    } else {
+      const TransitionResult result = machine_.trigger(*transition);
+      reply.success(result.succeeded());
+      reply.reason(result.reason);
+    }
+    reply.current_state(to_msg(machine_.state()));
+    return reply;
+  });
+  add.operator()<GetAvailableTransitions_Request, GetAvailableTransitions_Response>(
+      "get_available_transitions", [this](const GetAvailableTransitions_Request&) {
+        GetAvailableTransitions_Response reply;
+        const State current = machine_.state();
+        for (const Transition t : machine_.available_transitions()) {
+          lifecycle_msgs::msg::TransitionDescription d;
+          d.transition().id(static_cast<std::uint8_t>(t));
+          d.transition().label(std::string(label(t)));
+          d.start_state(to_msg(current));
+          d.goal_state(to_msg(goal_of(t)));
+          reply.available_transitions().push_back(d);
+        }
+        return reply;
+      });
+  add.operator()<ListParameters_Request, ListParameters_Response>("list_parameters", [this](const ListParameters_Request& req) {
+    ListParameters_Response reply;
+    reply.result(list_parameters(parameters_, req.prefixes(), req.depth()));
+    return reply;
+  });
+  add.operator()<GetParameters_Request, GetParameters_Response>("get_parameters", [this](const GetParameters_Request& req) {
+    GetParameters_Response reply;
+    for (const std::string& n : req.names()) {
+      reply.values().push_back(parameters_.has(n) ? to_msg(parameters_.get(n)) : rcl_interfaces::msg::ParameterValue());
+    }
+    return reply;
+  });
+  add.operator()<DescribeParameters_Request, DescribeParameters_Response>(
+      "describe_parameters", [this](const DescribeParameters_Request& req) {
+        DescribeParameters_Response reply;
+        try {
+          for (const ParameterDescriptor& d : parameters_.describe(req.names())) reply.descriptors().push_back(to_msg(d));
+          reply.successful(true);
+        } catch (const ParameterError& e) {
+          reply.descriptors().clear();
+          reply.successful(false);
+          reply.reason(e.what());
+        }
+        return reply;
+      });
+  add.operator()<SetParametersAtomically_Request, SetParametersAtomically_Response>(
+      "set_parameters_atomically", [this](const SetParametersAtomically_Request& req) {
+        SetParametersAtomically_Response reply;
+        SetResult result;
+        try {
+          std::vector<Parameter> parameters;
+          for (const auto& p : req.parameters()) parameters.push_back({p.name(), from_msg(p.value())});
+          result = parameters_.set(parameters);
+        } catch (const ParameterError& e) {
+          result = {false, e.what()};
+        }
+        reply.result().successful(result.successful);
+        reply.result().reason(result.reason);
+        if (!result.successful) logger_.warn("parameter set rejected: " + result.reason);
+        return reply;
+      });
+}
+
+}  // namespace ddc::core
