@@ -1,1 +1,4 @@
-# placeholder: filled in by the owner of bench/adapters
+add_executable(bench_adapters bench_adapters.cpp)
+target_link_libraries(bench_adapters PRIVATE vehicle_can_adapter_node muscle_actuator_adapter_core
+                                             benchmark::benchmark ddc_warnings)
+target_compile_definitions(bench_adapters PRIVATE DDC_CONFIG_DIR="${DDC_CONFIG_DIR}")

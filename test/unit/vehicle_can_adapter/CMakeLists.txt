@@ -1,1 +1,7 @@
-# placeholder: filled in by the owner of test/unit/vehicle_can_adapter
+add_executable(test_vehicle_can_adapter
+  test_receive_transport.cpp
+  test_vehicle_state_tracker.cpp
+)
+target_link_libraries(test_vehicle_can_adapter PRIVATE vehicle_can_adapter_core GTest::gtest_main ddc_warnings)
+target_compile_definitions(test_vehicle_can_adapter PRIVATE DDC_CONFIG_DIR="${DDC_CONFIG_DIR}")
+gtest_discover_tests(test_vehicle_can_adapter DISCOVERY_TIMEOUT 60)

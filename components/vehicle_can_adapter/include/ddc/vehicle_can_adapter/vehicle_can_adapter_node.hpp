@@ -1,0 +1,60 @@
+#pragma once
+/// @file
+/// vehicle_can_adapter: the COMS CAN bus → `vehicle/state` (DESIGN §1, §4). A thin lifecycle
+/// shell around VehicleStateTracker: configure loads the DBC and checks and validates every
+/// parameter, activate opens the (receive-only) transport and starts a reader thread and the
+/// stale watchdog, deactivate stops and closes them. Publishes one `vehicle/state` per valid
+/// speed frame and, while the speed is stale, one with valid = false per watchdog period.
+
+#include <atomic>
+#include <memory>
+#include <optional>
+#include <thread>
+
+#include "ddc/can/transport.hpp"
+#include "ddc/core/runtime/node.hpp"
+#include "ddc/vehicle_can_adapter/receive_transport.hpp"
+#include "ddc/vehicle_can_adapter/vehicle_state_tracker.hpp"
+
+namespace ddc::vehicle_can_adapter {
+
+class VehicleCanAdapterNode : public core::Node {
+ public:
+  VehicleCanAdapterNode(std::shared_ptr<core::Context> context, core::NodeOptions options);
+  ~VehicleCanAdapterNode() override;
+
+  CallbackReturn on_configure(State previous) override;
+  CallbackReturn on_activate(State previous) override;
+  CallbackReturn on_deactivate(State previous) override;
+  CallbackReturn on_cleanup(State previous) override;
+  CallbackReturn on_shutdown(State previous) override;
+  CallbackReturn on_error(State previous) override;
+
+ private:
+  void declare_parameters();
+  void read_loop();
+  void on_frame(const can::CanFrame& frame);
+  void on_watchdog();
+  void report_health();
+  void stop_io();
+  void release();
+  std::chrono::nanoseconds node_now() const { return std::chrono::nanoseconds(now_ns()); }
+
+  // Set in configure, released in cleanup.
+  std::optional<VehicleStateTracker> tracker_;
+  TransportConfig transport_config_;
+  double log_rate_ = 1.0;
+  std::chrono::nanoseconds watchdog_period_{0};
+  std::shared_ptr<core::Publisher<ddc_msgs::msg::VehicleState>> publisher_;
+
+  // Set in activate, released in deactivate.
+  std::unique_ptr<can::CanTransport> transport_;
+  std::thread reader_;
+  std::atomic<bool> stop_reader_{false};
+  bool running_ = false;  // executor thread only: frames posted after deactivate are ignored
+  std::shared_ptr<core::Timer> watchdog_;
+  std::shared_ptr<core::Timer> health_timer_;
+  std::optional<TrackerHealth::Level> reported_level_;
+};
+
+}  // namespace ddc::vehicle_can_adapter
