@@ -11,7 +11,7 @@ packages=(
   clang libclang-rt-14-dev
   gnuplot-nox
   docker-compose
-  iproute2 procps
+  python3 iproute2 procps
 )
 
 missing=()
