@@ -379,6 +379,23 @@ void BM_BareRequestReply(benchmark::State& state, core::Transport transport) {
   });
 }
 
+/// Construction of a bare Node (its services, lifecycle/parameter/diagnostics endpoints) in an
+/// existing Context: what every component pays at start, participant creation excluded.
+void BM_NodeCreation(benchmark::State& state) {
+  auto context = core::Context::create(context_options(core::Transport::UdpLoopback, next_domain(), "bench"));
+  std::vector<double> ms;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto node = core::make_node<core::Node>(context, {"bench_node", {}});
+    const std::chrono::duration<double> dt = std::chrono::steady_clock::now() - t0;
+    state.SetIterationTime(dt.count());
+    ms.push_back(dt.count() * 1e3);
+  }
+  state.counters["min_ms"] = *std::min_element(ms.begin(), ms.end());
+  state.counters["max_ms"] = *std::max_element(ms.begin(), ms.end());
+}
+BENCHMARK(BM_NodeCreation)->Iterations(10)->UseManualTime()->Unit(benchmark::kMillisecond);
+
 #define DDC_BENCH(fn, label, ...) \
   BENCHMARK_CAPTURE(fn, label, __VA_ARGS__)->Iterations(kRoundTrips)->UseManualTime()->Unit(benchmark::kMicrosecond)
 

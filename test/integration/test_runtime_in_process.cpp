@@ -218,6 +218,165 @@ TEST(RuntimeInProcess, FailedTransitionIsPublishedWithItsReasonAndRepliedToTheCl
   EXPECT_EQ(e[1].reason(), "gain 1 is not supported");
 }
 
+/// A node whose on_configure may throw and whose on_error returns what the test chose.
+class FaultyNode : public core::Node {
+ public:
+  static constexpr const char* kConfigureError = "CAN interface can0 not found";
+  static constexpr const char* kOnErrorReason = "cannot release the CAN bus";
+
+  FaultyNode(std::shared_ptr<core::Context> c, core::NodeOptions o, bool throw_on_configure,
+             CallbackReturn on_error_result)
+      : Node(std::move(c), std::move(o)), throw_on_configure_(throw_on_configure), on_error_result_(on_error_result) {
+    publisher_ = create_publisher<ddc_msgs::msg::Counter>("~/out", core::qos::kCommand);
+  }
+  CallbackReturn on_configure(core::State) override {
+    if (throw_on_configure_) throw std::runtime_error(kConfigureError);
+    return CallbackReturn::Success;
+  }
+  CallbackReturn on_error(core::State previous) override {
+    error_previous_ = previous;
+    ++errors_;
+    if (on_error_result_ != CallbackReturn::Success) set_transition_reason(kOnErrorReason);
+    return on_error_result_;
+  }
+  bool publish() { return publisher_->publish(ddc_msgs::msg::Counter()); }
+
+  std::atomic<int> errors_{0};
+  std::atomic<core::State> error_previous_{core::State::Unknown};
+
+ private:
+  bool throw_on_configure_;
+  CallbackReturn on_error_result_;
+  std::shared_ptr<core::Publisher<ddc_msgs::msg::Counter>> publisher_;
+};
+
+/// Waits until the writer of @p dds_topic in @p context has matched a reader. Together with the
+/// reader's own match this makes a one-shot event observable: reliable samples written from
+/// then on reach the reader (before, a volatile reader may miss them).
+bool writer_matched(core::Context& context, const std::string& dds_topic) {
+  return eventually([&] {
+    eprosima::fastdds::dds::DataWriter* writer = context.publisher().lookup_datawriter(dds_topic);
+    eprosima::fastdds::dds::PublicationMatchedStatus status;
+    return writer != nullptr && writer->get_publication_matched_status(status) == ReturnCode_t::RETCODE_OK &&
+           status.current_count > 0;
+  });
+}
+
+/// A node on its own participant, observed from a tool participant through its services and
+/// transition_event, as ddcctl would.
+struct ObservedFaultyNode {
+  ObservedFaultyNode(const std::string& name, bool throw_on_configure, core::CallbackReturn on_error_result)
+      : context(core::Context::create()),
+        node(core::make_node<FaultyNode>(context, core::NodeOptions{name, {}}, throw_on_configure, on_error_result)),
+        tool(core::Context::create()),
+        events(tool, name + "/transition_event", core::qos::kEvent),
+        node_name(name) {}
+  bool events_observable() {
+    return eventually([&] { return events.matched() == 1; }) &&
+           writer_matched(*context, core::dds_topic_name(node_name + "/transition_event"));
+  }
+  srv::ChangeState_Response change_state(std::uint8_t transition_id) {
+    srv::ChangeState_Request request;
+    request.transition().id(transition_id);
+    return call<srv::ChangeState_Request, srv::ChangeState_Response>(tool, node_name + "/change_state", request);
+  }
+  /// The transition events once @p count have arrived (fewer after 10 s).
+  std::vector<ddc_msgs::msg::TransitionEvent> wait_events(std::size_t count) {
+    eventually([&] { return events.samples().size() >= count; });
+    return events.samples();
+  }
+
+  std::shared_ptr<core::Context> context;
+  std::shared_ptr<FaultyNode> node;
+  std::shared_ptr<core::Context> tool;
+  Collector<ddc_msgs::msg::TransitionEvent> events;
+  std::string node_name;
+};
+
+void expect_event(const ddc_msgs::msg::TransitionEvent& e, std::uint8_t id, const std::string& label,
+                  const std::string& start, const std::string& goal, const std::string& reason) {
+  EXPECT_EQ(e.transition().id(), id) << label;
+  EXPECT_EQ(e.transition().label(), label);
+  EXPECT_EQ(e.start_state().label(), start) << label;
+  EXPECT_EQ(e.goal_state().label(), goal) << label;
+  EXPECT_EQ(e.reason(), reason) << label;
+}
+
+TEST(RuntimeInProcess, ThrowingCallbackIsReportedAndOnErrorSuccessLeavesTheNodeUnconfigured) {
+  ddc::test::use_loopback_domain(164);
+  ObservedFaultyNode n("throws", true, core::CallbackReturn::Success);
+  ASSERT_TRUE(n.events_observable()) << "transition_event not matched both ways within 10 s";
+
+  const auto reply = n.change_state(1);  // configure
+  EXPECT_FALSE(reply.success());
+  EXPECT_EQ(reply.reason(), FaultyNode::kConfigureError) << "the exception text is the reason";
+  EXPECT_EQ(reply.current_state().label(), "unconfigured");
+  EXPECT_EQ(remote_state(n.tool, "throws"), "unconfigured");
+  EXPECT_EQ(n.node->errors_.load(), 1);
+  EXPECT_EQ(n.node->error_previous_.load(), core::State::Unconfigured);
+
+  const auto e = n.wait_events(3);
+  ASSERT_EQ(e.size(), 3u);
+  expect_event(e[0], 1, "configure", "unconfigured", "configuring", "");
+  expect_event(e[1], core::transition_id::kOnConfigureError, "transition_error", "configuring", "errorprocessing",
+               FaultyNode::kConfigureError);
+  expect_event(e[2], core::transition_id::kOnErrorSuccess, "transition_success", "errorprocessing", "unconfigured", "");
+}
+
+TEST(RuntimeInProcess, ThrowingCallbackWithFailingOnErrorFinalizesTheNode) {
+  ddc::test::use_loopback_domain(165);
+  ObservedFaultyNode n("doomed", true, core::CallbackReturn::Failure);
+  ASSERT_TRUE(n.events_observable()) << "transition_event not matched both ways within 10 s";
+
+  const auto reply = n.change_state(1);  // configure
+  EXPECT_FALSE(reply.success());
+  EXPECT_EQ(reply.reason(), std::string(FaultyNode::kConfigureError) + "; on_error: " + FaultyNode::kOnErrorReason);
+  EXPECT_EQ(reply.current_state().label(), "finalized");
+  EXPECT_EQ(remote_state(n.tool, "doomed"), "finalized");
+
+  const auto e = n.wait_events(3);
+  ASSERT_EQ(e.size(), 3u);
+  expect_event(e[1], core::transition_id::kOnConfigureError, "transition_error", "configuring", "errorprocessing",
+               FaultyNode::kConfigureError);
+  expect_event(e[2], core::transition_id::kOnErrorFailure, "transition_failure", "errorprocessing", "finalized",
+               FaultyNode::kOnErrorReason);
+
+  const auto again = n.change_state(1);
+  EXPECT_FALSE(again.success());
+  EXPECT_EQ(again.reason(), "cannot 'configure' from 'finalized'");
+  EXPECT_EQ(again.current_state().label(), "finalized");
+  EXPECT_EQ(n.node->errors_.load(), 1) << "finalized is terminal: no further transition ran";
+}
+
+TEST(RuntimeInProcess, RaisedErrorWhileActiveRunsOnErrorAndEndsUnconfigured) {
+  ddc::test::use_loopback_domain(166);
+  ObservedFaultyNode n("raiser", false, core::CallbackReturn::Success);
+  ASSERT_TRUE(n.events_observable()) << "transition_event not matched both ways within 10 s";
+  EXPECT_FALSE(n.node->raise_error("too early").accepted) << "only inactive or active nodes can raise an error";
+  ASSERT_TRUE(n.change_state(1).success());  // configure
+  ASSERT_TRUE(n.change_state(3).success());  // activate
+  ASSERT_EQ(remote_state(n.tool, "raiser"), "active");
+  EXPECT_TRUE(n.node->publish());
+
+  const std::string fault = "motor temperature 95 C > 90 C";
+  const core::TransitionResult result = n.node->raise_error(fault);
+  EXPECT_TRUE(result.accepted);
+  EXPECT_EQ(result.state, core::State::Unconfigured);
+  EXPECT_EQ(result.reason, fault);
+  EXPECT_EQ(n.node->error_previous_.load(), core::State::Active);
+  EXPECT_EQ(remote_state(n.tool, "raiser"), "unconfigured");
+  EXPECT_FALSE(n.node->publish()) << "the lifecycle publisher is gated again";
+
+  const auto e = n.wait_events(6);  // configure, success, activate, success, then the error path
+  ASSERT_EQ(e.size(), 6u);
+  expect_event(e[4], core::transition_id::kRaiseError, "raise_error", "active", "errorprocessing", fault);
+  expect_event(e[5], core::transition_id::kOnErrorSuccess, "transition_success", "errorprocessing", "unconfigured", "");
+
+  // Recovered: it can be configured again through the service.
+  EXPECT_TRUE(n.change_state(1).success());
+  EXPECT_EQ(remote_state(n.tool, "raiser"), "inactive");
+}
+
 TEST(RuntimeInProcess, ParameterChangesArePublishedOnParameterEvents) {
   ddc::test::use_loopback_domain(155);
   auto tool = core::Context::create();
@@ -355,13 +514,14 @@ TEST(RuntimeInProcess, QosXmlProfilesAgreeWithTheConstants) {
   auto* factory = eprosima::fastdds::dds::DomainParticipantFactory::get_instance();
   ASSERT_EQ(factory->load_XML_profiles_file(DDC_QOS_PROFILES), ReturnCode_t::RETCODE_OK) << DDC_QOS_PROFILES;
   auto context = core::Context::create();
+  const auto type = core::type_support<ddc_msgs::msg::Counter>();
   for (const core::QosProfile& p : {core::qos::kSensor, core::qos::kCommand, core::qos::kEvent, core::qos::kService,
                                     core::qos::kLatched, core::qos::kClock}) {
     eprosima::fastdds::dds::DataWriterQos xml_writer;
     ASSERT_EQ(context->publisher().get_datawriter_qos_from_profile(std::string(p.name) + "_writer", xml_writer),
               ReturnCode_t::RETCODE_OK)
         << p.name;
-    const auto code_writer = context->writer_qos(p);
+    const auto code_writer = context->writer_qos(p, type);
     EXPECT_EQ(xml_writer.reliability().kind, code_writer.reliability().kind) << p.name;
     EXPECT_EQ(xml_writer.durability().kind, code_writer.durability().kind) << p.name;
     EXPECT_EQ(xml_writer.history().kind, code_writer.history().kind) << p.name;
@@ -370,11 +530,50 @@ TEST(RuntimeInProcess, QosXmlProfilesAgreeWithTheConstants) {
     ASSERT_EQ(context->subscriber().get_datareader_qos_from_profile(std::string(p.name) + "_reader", xml_reader),
               ReturnCode_t::RETCODE_OK)
         << p.name;
-    const auto code_reader = context->reader_qos(p);
+    const auto code_reader = context->reader_qos(p, type);
     EXPECT_EQ(xml_reader.reliability().kind, code_reader.reliability().kind) << p.name;
     EXPECT_EQ(xml_reader.durability().kind, code_reader.durability().kind) << p.name;
     EXPECT_EQ(xml_reader.history().depth, code_reader.history().depth) << p.name;
   }
+}
+
+TEST(RuntimeInProcess, HistoryMemoryIsPreallocatedOnlyForSmallBoundedTypes) {
+  using eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+  using eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+  // Unbounded: fastddsgen's maximum is a guess (MBs for these), preallocating it made node
+  // creation zero about a GB.
+  EXPECT_EQ(core::history_memory_policy(core::type_support<rcl_interfaces::msg::ParameterEvent>()),
+            DYNAMIC_REUSABLE_MEMORY_MODE);
+  EXPECT_EQ(core::history_memory_policy(core::type_support<diagnostic_msgs::msg::DiagnosticArray>()),
+            DYNAMIC_REUSABLE_MEMORY_MODE);
+  EXPECT_EQ(core::history_memory_policy(core::type_support<ddc_msgs::msg::TrainerModel>()),
+            DYNAMIC_REUSABLE_MEMORY_MODE);
+  // Bounded and small: exact maximum, allocation-free writes, data-sharing possible.
+  EXPECT_EQ(core::history_memory_policy(core::type_support<rosgraph_msgs::msg::Clock>()),
+            PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+  EXPECT_EQ(core::history_memory_policy(core::type_support<srv::GetState_Request>()),
+            PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+
+  // The entities a node really creates carry the policy.
+  ddc::test::use_loopback_domain(163);
+  auto context = core::Context::create();
+  auto node = make_test_node(context, "memory", {{{"use_sim_time", true}, "test"}});
+  auto writer_policy = [&](const std::string& topic) {
+    const eprosima::fastdds::dds::DataWriter* w = context->publisher().lookup_datawriter(topic);
+    EXPECT_NE(w, nullptr) << topic;
+    return w == nullptr ? PREALLOCATED_WITH_REALLOC_MEMORY_MODE : w->get_qos().endpoint().history_memory_policy;
+  };
+  auto reader_policy = [&](const std::string& topic) {
+    const eprosima::fastdds::dds::DataReader* r = context->subscriber().lookup_datareader(topic);
+    EXPECT_NE(r, nullptr) << topic;
+    return r == nullptr ? PREALLOCATED_WITH_REALLOC_MEMORY_MODE : r->get_qos().endpoint().history_memory_policy;
+  };
+  EXPECT_EQ(writer_policy("rt/parameter_events"), DYNAMIC_REUSABLE_MEMORY_MODE);
+  EXPECT_EQ(writer_policy("rt/diagnostics"), DYNAMIC_REUSABLE_MEMORY_MODE);
+  EXPECT_EQ(writer_policy("rr/memory/get_parametersReply"), DYNAMIC_REUSABLE_MEMORY_MODE);
+  EXPECT_EQ(reader_policy("rq/memory/set_parameters_atomicallyRequest"), DYNAMIC_REUSABLE_MEMORY_MODE);
+  EXPECT_EQ(reader_policy("rq/memory/get_stateRequest"), PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+  EXPECT_EQ(reader_policy("rt/clock"), PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
 }
 
 TEST(RuntimeInProcess, DomainIdComesFromRosDomainId) {

@@ -255,13 +255,14 @@ void subscribe_generic(Session& s, const std::string& topic, std::chrono::steady
     std::lock_guard lock(mutex);
     reader.emplace(s.context(), writer.topic, support, qos, take);
   }
-  take();  // samples that arrived before `reader` was set
+  reader->start();  // also takes the samples that arrived while the reader was being created
   std::unique_lock lock(mutex);
   while (!finished && !g_interrupted && std::chrono::steady_clock::now() < deadline) {
     changed.wait_for(lock, std::chrono::milliseconds(50));
   }
   const bool done = finished;
   lock.unlock();
+  reader->stop();
   reader.reset();
   if (!done && !g_interrupted && deadline != std::chrono::steady_clock::time_point::max()) {
     throw Failure("no sample on topic '" + topic + "' within " + Session::seconds(Seconds(s.timeout())));

@@ -42,7 +42,7 @@ eprosima::fastrtps::Duration_t to_duration(std::chrono::nanoseconds ns) {
 }
 
 template <class Qos>
-void apply_profile(Qos& q, const QosProfile& profile, bool data_sharing) {
+void apply_profile(Qos& q, const QosProfile& profile, const fdds::TypeSupport& type, bool data_sharing) {
   q.reliability().kind = profile.reliability == Reliability::Reliable
                              ? fdds::RELIABLE_RELIABILITY_QOS
                              : fdds::BEST_EFFORT_RELIABILITY_QOS;
@@ -52,6 +52,7 @@ void apply_profile(Qos& q, const QosProfile& profile, bool data_sharing) {
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = profile.depth;
   if (!data_sharing) q.data_sharing().off();
+  q.endpoint().history_memory_policy = history_memory_policy(type);
 }
 
 }  // namespace
@@ -65,6 +66,13 @@ int domain_id_from_environment() {
     throw DdsError(std::string("ROS_DOMAIN_ID = '") + text + "': must be an integer in [0, 232]");
   }
   return static_cast<int>(id);
+}
+
+eprosima::fastrtps::rtps::MemoryManagementPolicy_t history_memory_policy(const fdds::TypeSupport& type) {
+  if (type.is_bounded() && type->m_typeSize <= kPreallocatedHistoryMaxBytes) {
+    return eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+  }
+  return eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
 }
 
 std::shared_ptr<Context> Context::create(ContextOptions options) {
@@ -148,15 +156,15 @@ std::shared_ptr<fdds::Topic> Context::topic(const std::string& dds_name, fdds::T
   return shared;
 }
 
-fdds::DataWriterQos Context::writer_qos(const QosProfile& profile) const {
+fdds::DataWriterQos Context::writer_qos(const QosProfile& profile, const fdds::TypeSupport& type) const {
   fdds::DataWriterQos q = publisher_->get_default_datawriter_qos();
-  apply_profile(q, profile, options_.data_sharing);
+  apply_profile(q, profile, type, options_.data_sharing);
   return q;
 }
 
-fdds::DataReaderQos Context::reader_qos(const QosProfile& profile) const {
+fdds::DataReaderQos Context::reader_qos(const QosProfile& profile, const fdds::TypeSupport& type) const {
   fdds::DataReaderQos q = subscriber_->get_default_datareader_qos();
-  apply_profile(q, profile, options_.data_sharing);
+  apply_profile(q, profile, type, options_.data_sharing);
   return q;
 }
 

@@ -1,5 +1,7 @@
 #include "ddc/core/runtime/endpoint.hpp"
 
+#include <condition_variable>
+
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/rtps/common/InstanceHandle.h>
@@ -32,7 +34,7 @@ WriterEntity::WriterEntity(std::shared_ptr<Context> context, const std::string& 
       topic_name_(dds_topic),
       listener_(std::make_unique<Listener>(std::move(on_reader_matched))) {
   topic_ = context_->topic(dds_topic, type);
-  writer_ = context_->publisher().create_datawriter(topic_.get(), context_->writer_qos(qos),
+  writer_ = context_->publisher().create_datawriter(topic_.get(), context_->writer_qos(qos, type),
                                                     listener_.get(),
                                                     fdds::StatusMask::publication_matched());
   if (writer_ == nullptr) throw DdsError("cannot create a writer on " + dds_topic);
@@ -59,7 +61,23 @@ class ReaderEntity::Listener : public fdds::DataReaderListener {
  public:
   Listener(std::function<void()> data, std::function<void(int)> match)
       : on_data(std::move(data)), on_match(std::move(match)) {}
+  // The gate mutex is a leaf: it is never held while calling into Fast DDS or on_data.
   void on_data_available(fdds::DataReader*) override {
+    {
+      std::lock_guard lock(gate);
+      if (!open) return;
+      ++running;
+    }
+    struct Done {
+      Listener& l;
+      ~Done() {
+        {
+          std::lock_guard lock(l.gate);
+          --l.running;
+        }
+        l.idle.notify_all();
+      }
+    } done{*this};
     if (on_data) on_data();
   }
   void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& status) override {
@@ -69,6 +87,10 @@ class ReaderEntity::Listener : public fdds::DataReaderListener {
   std::function<void()> on_data;
   std::function<void(int)> on_match;
   std::atomic<int> matched{0};
+  std::mutex gate;  // guards open and running
+  std::condition_variable idle;
+  bool open = false;
+  int running = 0;  ///< on_data calls in progress
 };
 
 ReaderEntity::ReaderEntity(std::shared_ptr<Context> context, const std::string& dds_topic,
@@ -79,14 +101,29 @@ ReaderEntity::ReaderEntity(std::shared_ptr<Context> context, const std::string& 
       listener_(std::make_unique<Listener>(std::move(on_data), std::move(on_match))) {
   topic_ = context_->topic(dds_topic, type);
   reader_ = context_->subscriber().create_datareader(
-      topic_.get(), context_->reader_qos(qos), listener_.get(),
+      topic_.get(), context_->reader_qos(qos, type), listener_.get(),
       fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
   if (reader_ == nullptr) throw DdsError("cannot create a reader on " + dds_topic);
 }
 
 ReaderEntity::~ReaderEntity() {
+  stop();
   reader_->set_listener(nullptr);
   context_->subscriber().delete_datareader(reader_);
+}
+
+void ReaderEntity::start() {
+  {
+    std::lock_guard lock(listener_->gate);
+    listener_->open = true;
+  }
+  if (listener_->on_data) listener_->on_data();
+}
+
+void ReaderEntity::stop() {
+  std::unique_lock lock(listener_->gate);
+  listener_->open = false;
+  listener_->idle.wait(lock, [this] { return listener_->running == 0; });
 }
 
 Guid ReaderEntity::guid() const { return reader_->guid(); }

@@ -22,6 +22,7 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/resources/ResourceManagement.h>
 
 #include "ddc/core/runtime/qos.hpp"
 
@@ -63,6 +64,23 @@ struct ContextOptions {
 /// Domain id from $ROS_DOMAIN_ID (0 when unset). @throws DdsError when it is not 0..232.
 int domain_id_from_environment();
 
+/// Largest maximum serialized size [bytes] of a bounded type whose writer/reader history is
+/// preallocated; above it the history allocates as samples arrive.
+inline constexpr std::uint32_t kPreallocatedHistoryMaxBytes = 64 * 1024;
+
+/// The history memory policy of every writer and reader of @p type.
+///
+/// Fast DDS preallocates `allocated_samples` (up to the depth) payloads of the type's maximum
+/// serialized size per history. For an unbounded type that maximum is fastddsgen's guess (100
+/// elements per sequence, 255 characters per string, multiplied through nesting): 8.5 MB for
+/// ParameterEvent, 5.3 MB for DiagnosticArray, so a node's event writers alone zeroed about a
+/// GB at creation. Such types get DYNAMIC_REUSABLE_MEMORY_MODE (payloads sized to the samples
+/// actually written and then reused, as rmw_fastrtps does for unbounded types). Bounded types up
+/// to kPreallocatedHistoryMaxBytes keep the default PREALLOCATED_WITH_REALLOC_MEMORY_MODE: their
+/// maximum is exact, writes stay allocation-free, and data-sharing needs it.
+eprosima::fastrtps::rtps::MemoryManagementPolicy_t history_memory_policy(
+    const eprosima::fastdds::dds::TypeSupport& type);
+
 class Context : public std::enable_shared_from_this<Context> {
  public:
   /// @throws DdsError when the participant cannot be created.
@@ -83,8 +101,12 @@ class Context : public std::enable_shared_from_this<Context> {
   std::shared_ptr<eprosima::fastdds::dds::Topic> topic(const std::string& dds_name,
                                                        eprosima::fastdds::dds::TypeSupport type);
 
-  eprosima::fastdds::dds::DataWriterQos writer_qos(const QosProfile& profile) const;
-  eprosima::fastdds::dds::DataReaderQos reader_qos(const QosProfile& profile) const;
+  /// The QoS of a writer/reader of @p type with @p profile: the profile's reliability,
+  /// durability and depth, this Context's data-sharing setting and history_memory_policy(type).
+  eprosima::fastdds::dds::DataWriterQos writer_qos(const QosProfile& profile,
+                                                   const eprosima::fastdds::dds::TypeSupport& type) const;
+  eprosima::fastdds::dds::DataReaderQos reader_qos(const QosProfile& profile,
+                                                   const eprosima::fastdds::dds::TypeSupport& type) const;
 
  private:
   explicit Context(ContextOptions options);

@@ -56,7 +56,7 @@ class WriterEntity {
 
 class ReaderEntity {
  public:
-  /// @param on_data called on a DDS thread whenever samples may be available.
+  /// @param on_data called on a DDS thread whenever samples may be available, from start() on.
   /// @param on_match called on a DDS thread with the new number of matched writers.
   /// @throws DdsError when the reader cannot be created.
   ReaderEntity(std::shared_ptr<Context> context, const std::string& dds_topic,
@@ -65,6 +65,14 @@ class ReaderEntity {
   ~ReaderEntity();
   ReaderEntity(const ReaderEntity&) = delete;
   ReaderEntity& operator=(const ReaderEntity&) = delete;
+
+  /// Lets data notifications through, and calls on_data once on this thread for samples that
+  /// arrived before (a transient-local sample can arrive while the reader is being created,
+  /// before the owner could take it). Call once, when on_data can run.
+  void start();
+  /// Stops data notifications and waits for one running on another thread; on_data does not
+  /// run after this returns. Call before destroying what on_data uses; not from on_data.
+  void stop();
 
   eprosima::fastdds::dds::DataReader& reader() { return *reader_; }
   const std::string& topic_name() const { return topic_name_; }

@@ -65,7 +65,13 @@ enum class Dispatch : std::uint8_t {
 
 /// Calls a callback for every valid sample of T on one DDS topic: through @p executor when one
 /// is given (node subscriptions, see Dispatch), else on the DDS listener thread. Invalid samples
-/// (ones that fail to deserialize) and instance-state notifications are skipped.
+/// (ones that fail to deserialize) and instance-state notifications are skipped. Callbacks never
+/// run concurrently with each other.
+///
+/// Locking: Fast DDS holds the reader's mutex while it calls the listener, and take() locks it
+/// again. So no mutex of ours is held around take() — one held there and also taken inside the
+/// listener would be locked in both orders (a lock-order inversion) — and callbacks are
+/// serialised by the executor or, without one, by an atomic hand-off.
 template <class T>
 class Subscription {
  public:
@@ -80,7 +86,7 @@ class Subscription {
       auto core = weak.lock();
       if (!core) return;
       if (executor == nullptr) {
-        core->drain();
+        core->drain_exclusively();
       } else if (!core->scheduled.exchange(true)) {
         if (dispatch == Dispatch::InlineWhenIdle && executor->try_run_inline([&core] { core->drain(); })) return;
         executor->post([weak] {
@@ -88,9 +94,11 @@ class Subscription {
         });
       }
     });
+    core_->reader->start();
   }
   ~Subscription() {
-    // The reader goes first so no DDS callback can reach the callback after this.
+    // No DDS callback reaches the callback after stop(); then the reader goes.
+    core_->reader->stop();
     core_->reader.reset();
   }
   Subscription(const Subscription&) = delete;
@@ -102,11 +110,30 @@ class Subscription {
 
  private:
   struct Core {
+    /// With an executor: runs as one of its callbacks, which it serialises.
     void drain() {
       // Cleared before taking, so data arriving during the loop schedules another drain.
       scheduled.store(false);
-      // Serialises DDS threads calling drain() directly (no executor).
-      std::lock_guard lock(mutex);
+      take_all();
+    }
+    /// Without an executor, on whichever DDS thread delivers data. A thread that finds a drain
+    /// running leaves its request to that drain, which takes again until no request is left.
+    void drain_exclusively() {
+      if (requests.fetch_add(1, std::memory_order_acq_rel) != 0) return;
+      std::uint32_t handled = 1;
+      try {
+        for (;;) {
+          take_all();
+          const std::uint32_t left = requests.fetch_sub(handled, std::memory_order_acq_rel) - handled;
+          if (left == 0) return;
+          handled = left;
+        }
+      } catch (...) {
+        requests.store(0, std::memory_order_release);  // the next sample starts a fresh drain
+        throw;
+      }
+    }
+    void take_all() {
       eprosima::fastdds::dds::SampleInfo info;
       T sample;
       while (reader && reader->reader().take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
@@ -114,8 +141,8 @@ class Subscription {
       }
     }
     Callback callback;
-    std::atomic<bool> scheduled{false};
-    std::mutex mutex;
+    std::atomic<bool> scheduled{false};      ///< executor: a drain is queued or running
+    std::atomic<std::uint32_t> requests{0};  ///< no executor: data notifications not yet drained
     std::optional<detail::ReaderEntity> reader;
   };
   std::shared_ptr<Core> core_;

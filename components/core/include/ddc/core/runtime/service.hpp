@@ -120,30 +120,37 @@ class Service {
         reply.id(request.id());
         remember(client, sequence, reply);
       }
-      std::lock_guard lock(mutex);
       if (replies->matched_with(client)) {
         replies->write(&reply);
         return;
       }
-      const auto now = std::chrono::steady_clock::now();
-      std::erase_if(held, [&](const Held& h) { return h.deadline < now; });
-      held.push_back({client, std::move(reply), now + kReplyMatchTimeout});
+      {
+        std::lock_guard lock(mutex);
+        const auto now = std::chrono::steady_clock::now();
+        std::erase_if(held, [&](const Held& h) { return h.deadline < now; });
+        held.push_back({client, std::move(reply), now + kReplyMatchTimeout});
+      }
       // The match may have happened between the check and the push.
-      if (replies->matched_with(client)) send_held(client);
+      if (replies->matched_with(client)) flush(client);
     }
+    /// Sends the replies held for @p reader. Each held reply is taken out under the mutex by
+    /// exactly one caller and written after it is released: without an executor this runs inside
+    /// the writer's match listener, where Fast DDS holds the writer's mutex, so holding ours
+    /// across write() would lock the two in both orders.
     void flush(const Guid& reader) {
-      std::lock_guard lock(mutex);
-      send_held(reader);
-    }
-    void send_held(const Guid& reader) {  // mutex held
-      for (auto it = held.begin(); it != held.end();) {
-        if (it->client == reader) {
-          replies->write(&it->reply);
-          it = held.erase(it);
-        } else {
-          ++it;
+      std::vector<Rep> ready;
+      {
+        std::lock_guard lock(mutex);
+        for (auto it = held.begin(); it != held.end();) {
+          if (it->client == reader) {
+            ready.push_back(std::move(it->reply));
+            it = held.erase(it);
+          } else {
+            ++it;
+          }
         }
       }
+      for (const Rep& reply : ready) replies->write(&reply);
     }
     // The reply cache is used only from serve(), which the Subscription serialises.
     const Rep* find_cached(const Guid& client, std::int64_t sequence) const {
@@ -172,7 +179,7 @@ class Service {
     };
     std::deque<std::pair<Guid, std::deque<std::pair<std::int64_t, Rep>>>> cache;
     Handler handler;
-    std::mutex mutex;  // guards held and the writes
+    std::mutex mutex;  // guards held; never held while calling into Fast DDS
     std::vector<Held> held;
     std::optional<detail::WriterEntity> replies;
     std::optional<Subscription<Req>> requests;
@@ -202,9 +209,11 @@ class Client {
                      [weak](int matched) { if (auto s = weak.lock()) s->set_matched(matched); });
     client_guid_ = replies_->guid();
     state_->guid = client_guid_;
-    state_->reader.store(&*replies_);
+    state_->reader = &*replies_;
+    replies_->start();
   }
   ~Client() {
+    replies_->stop();
     replies_.reset();
   }
   Client(const Client&) = delete;
@@ -262,16 +271,22 @@ class Client {
 
  private:
   struct State {
+    /// On the DDS thread delivering replies. Takes them without our mutex (Fast DDS holds the
+    /// reader's mutex here already and take() locks it again; holding ours across take() would
+    /// order the two both ways), then files ours under the mutex.
     void take() {
+      std::vector<Rep> ours;
       eprosima::fastdds::dds::SampleInfo info;
-      Rep reply;
-      std::lock_guard lock(mutex);
-      detail::ReaderEntity* entity = reader.load();
-      if (entity == nullptr) return;  // a reply to another client before construction finished
-      while (entity->reader().take_next_sample(&reply, &info) == ReturnCode_t::RETCODE_OK) {
-        if (!info.valid_data || detail::client_guid(reply.id()) != guid) continue;
-        auto it = pending.find(reply.id().sequence_number());
-        if (it != pending.end() && !it->second) it->second = std::move(reply);
+      for (Rep reply; reader->reader().take_next_sample(&reply, &info) == ReturnCode_t::RETCODE_OK; reply = Rep()) {
+        if (info.valid_data && detail::client_guid(reply.id()) == guid) ours.push_back(std::move(reply));
+      }
+      if (ours.empty()) return;
+      {
+        std::lock_guard lock(mutex);
+        for (Rep& reply : ours) {
+          auto it = pending.find(reply.id().sequence_number());
+          if (it != pending.end() && !it->second) it->second = std::move(reply);
+        }
       }
       changed.notify_all();
     }
@@ -286,8 +301,9 @@ class Client {
     std::int64_t last_sequence = 0;
     std::map<std::int64_t, std::optional<Rep>> pending;
     bool lost = false;  ///< every server's reply writer unmatched since the last request
+    // Set before the reader's start(): take() runs only after it.
     Guid guid;
-    std::atomic<detail::ReaderEntity*> reader{nullptr};
+    detail::ReaderEntity* reader = nullptr;
   };
 
   std::string name_;
