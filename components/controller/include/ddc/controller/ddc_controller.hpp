@@ -1,0 +1,98 @@
+#pragma once
+/// @file
+/// The DDC mode of the controller (DESIGN §5): DDC-Net's optimizer behind the common
+/// control::Controller interface, so ddc_experiment and the controller node drive it exactly
+/// like PID1, PID2 and Random.
+
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include "ddc/control/controller.hpp"
+#include "ddc/control/tick_interval.hpp"
+#include "ddc/ddcnet/model.hpp"
+#include "ddc/ddcnet/offset_estimator.hpp"
+#include "ddc/ddcnet/optimizer.hpp"
+#include "ddc/ddcnet/state_history.hpp"
+
+namespace ddc::controller {
+
+/// Everything the DDC mode is configured with.
+struct DdcParams {
+  ddcnet::OptimizerParams optimizer;  ///< the control step; defaults are the paper's
+  /// Beyond the paper (default off): add the model's estimated bias (ddcnet::OffsetEstimator)
+  /// to its predictions in the loss, so a steady model error does not leave a steady
+  /// tracking error.
+  bool offset_correction = false;
+  ddcnet::OffsetParams offset;    ///< the estimator, when offset_correction
+  double nominal_period_s = 0.2;  ///< t_interval [s]: the dt of the first tick after reset
+};
+
+/// Runs ddcnet::DdcOptimizer once per tick on the measured state and the target profile and
+/// sends the first optimized command u_{t+1}.
+///
+/// - State vector, in the model's order: (speed_kmh, accel_mps2, ankle_deg, ankle_vel_dps),
+///   then — for a model trained with a richer state (NetworkShape::state_layout) — the last K
+///   commands sent and M speeds measured, newest first, kept by a ddcnet::StateHistory exactly
+///   as the trainer built its windows. Before the first tick's history exists it is padded
+///   with ctx.last_command_deg of that tick (the foot's starting command).
+/// - Target: ctx.target_kmh[k] is the target at tick t+k+1, i.e. the one for prediction
+///   s_{t+k+1}. One value means constant; a shorter profile than the horizon holds its last
+///   value; a longer one is cut to the horizon.
+/// - Models must have command_dim 1 and output_dim 1, and state_dim 4 + K + M (any horizon,
+///   hidden widths, output mode).
+/// - Not thread-safe: step() and set_model() must come from one thread (or be serialized).
+class DdcController final : public control::Controller {
+ public:
+  /// Everything the last step() optimized, for status messages and logging.
+  struct Solution {
+    std::vector<double> commands_deg;   ///< u_{t+1..t+N} [deg]; [0] was sent
+    std::vector<double> predicted_kmh;  ///< s_{t+1..t+N} the model predicts for them [km/h], without the offset
+    double offset_kmh = 0;              ///< offset added to the predictions in the loss [km/h] (0 when off)
+    double loss = 0;                    ///< tracking + smoothness loss of that sequence
+    bool valid = false;                 ///< false until the first step() after construction/reset()
+  };
+
+  /// @throws control::ControlError if the model's shape does not fit (see above);
+  ///         ddcnet::DdcNetError for bad optimizer or offset parameters.
+  DdcController(const ddcnet::Model& model, const DdcParams& params);
+
+  std::string_view name() const override { return "ddc"; }
+  /// Next step() is a first step again: random constant fill with the optimizer's generator
+  /// restarted from its seed (as Controller::reset() promises), history and offset cleared,
+  /// the last solution invalid.
+  void reset() override;
+  /// @throws control::ControlError for non-finite state/target, an empty target or a tick
+  ///         time that does not increase.
+  double step(const control::ControlContext& ctx) override;
+
+  /// Hot swap between steps: the next step() uses @p model, keeping the warm start when the
+  /// horizon is unchanged (and the history when the state layout is). @throws
+  /// control::ControlError (and keeps the old model) if the shape does not fit.
+  void set_model(const ddcnet::Model& model);
+
+  const Solution& last_solution() const { return solution_; }
+  /// N of the current model [ticks].
+  int horizon() const { return model_.shape().horizon; }
+  /// The state the current model takes: 4 measured values, then its history.
+  const ddcnet::StateLayout& state_layout() const { return model_.shape().state_layout; }
+
+ private:
+  /// @p model if this controller can drive it; else throws control::ControlError.
+  static const ddcnet::Model& checked(const ddcnet::Model& model, std::string_view what);
+  /// ctx.target_kmh as the optimizer wants it: 1 value, or exactly horizon() values.
+  std::span<const double> target_profile(std::span<const double> target_kmh);
+
+  // The current model and the params are kept so reset() can rebuild the optimizer: its own
+  // reset() forgets the warm start but does not restart the generator.
+  ddcnet::Model model_;
+  DdcParams params_;
+  ddcnet::DdcOptimizer optimizer_;
+  ddcnet::StateHistory history_;
+  std::optional<ddcnet::OffsetEstimator> offset_;
+  control::TickInterval ticks_{"ddc"};
+  std::vector<double> target_buffer_;  // horizon(), for profiles shorter than the horizon
+  Solution solution_;
+};
+
+}  // namespace ddc::controller

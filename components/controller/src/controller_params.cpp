@@ -1,0 +1,183 @@
+#include "ddc/controller/controller_params.hpp"
+
+#include <cstdint>
+#include <limits>
+#include <string_view>
+#include <vector>
+
+#include "ddc/core/parameter_file.hpp"
+
+namespace ddc::controller {
+namespace {
+
+// Parameter ranges must be finite (ROS 2); gains have no physical upper bound, so "≥ 0" is
+// expressed with a bound far above any sensible gain.
+constexpr double kNoUpperBound = 1e6;
+
+/// Declares a read-only double in [from, to] and returns its value.
+double declare_double(core::ParameterStore& store, std::string name, double default_value,
+                      double from, double to, std::string description) {
+  core::ParameterDescriptor descriptor;
+  descriptor.name = std::move(name);
+  descriptor.type = core::ParameterType::Double;
+  descriptor.description = std::move(description);
+  descriptor.floating_point_range = core::FloatingPointRange{from, to, 0.0};
+  const std::string key = descriptor.name;
+  store.declare(std::move(descriptor), default_value);
+  return store.get_as<double>(key);
+}
+
+std::int64_t declare_integer(core::ParameterStore& store, std::string name,
+                             std::int64_t default_value, std::int64_t from, std::int64_t to,
+                             std::string description) {
+  core::ParameterDescriptor descriptor;
+  descriptor.name = std::move(name);
+  descriptor.type = core::ParameterType::Integer;
+  descriptor.description = std::move(description);
+  descriptor.integer_range = core::IntegerRange{from, to, 0};
+  const std::string key = descriptor.name;
+  store.declare(std::move(descriptor), default_value);
+  return store.get_as<std::int64_t>(key);
+}
+
+bool declare_bool(core::ParameterStore& store, std::string name, bool default_value,
+                  std::string description) {
+  core::ParameterDescriptor descriptor;
+  descriptor.name = std::move(name);
+  descriptor.type = core::ParameterType::Bool;
+  descriptor.description = std::move(description);
+  const std::string key = descriptor.name;
+  store.declare(std::move(descriptor), default_value);
+  return store.get_as<bool>(key);
+}
+
+int declare_count(core::ParameterStore& store, std::string name, int default_value,
+                  std::string description) {
+  return static_cast<int>(declare_integer(store, std::move(name), default_value, 1, 100000,
+                                          std::move(description)));
+}
+
+/// Seeds are integers in ROS 2 parameter files (int64); negative values are refused rather than
+/// wrapped, so a typo cannot silently become a different seed.
+std::uint64_t declare_seed(core::ParameterStore& store, std::string name, std::uint64_t default_value,
+                           std::string description) {
+  return static_cast<std::uint64_t>(declare_integer(store, std::move(name),
+                                                    static_cast<std::int64_t>(default_value), 0,
+                                                    std::numeric_limits<std::int64_t>::max(),
+                                                    std::move(description)));
+}
+
+}  // namespace
+
+ControllerParams declare_controller_params(core::ParameterStore& store) {
+  ControllerParams p;
+  p.control_rate_hz = declare_double(store, "control_rate_hz", p.control_rate_hz, 0.1, 1000.0,
+                                     "control ticks per second [Hz] (t_interval = 1/rate)");
+  p.u_min_deg = declare_double(store, "u_min_deg", p.u_min_deg, -20.0, 55.0,
+                               "ankle pitch command lower limit for every mode [deg]");
+  p.u_max_deg = declare_double(store, "u_max_deg", p.u_max_deg, -20.0, 55.0,
+                               "ankle pitch command upper limit for every mode [deg]");
+  if (!(p.u_min_deg < p.u_max_deg)) {
+    throw control::ControlError("u_min_deg = " + std::to_string(p.u_min_deg) +
+                                ": must be < u_max_deg = " + std::to_string(p.u_max_deg));
+  }
+  const double period_s = p.control_period_s();
+
+  control::Pid1Params& pid1 = p.pid1;
+  pid1.kp = declare_double(store, "pid1.kp", pid1.kp, 0.0, kNoUpperBound,
+                           "PID1 proportional gain [deg per km/h]");
+  pid1.ki = declare_double(store, "pid1.ki", pid1.ki, 0.0, kNoUpperBound,
+                           "PID1 integral gain [deg per km/h s]");
+  pid1.kd = declare_double(store, "pid1.kd", pid1.kd, 0.0, kNoUpperBound,
+                           "PID1 derivative gain on -dv/dt [deg per km/h/s]");
+  pid1.offset_deg = declare_double(store, "pid1.offset_deg", pid1.offset_deg, -20.0, 55.0,
+                                   "PID1 output bias: the pedal contact angle [deg]");
+  pid1.derivative_tau_s = declare_double(store, "pid1.derivative_tau_s", pid1.derivative_tau_s,
+                                         0.0, 60.0, "PID1 low-pass of dv/dt [s]; 0 = unfiltered");
+  pid1.slew_rate_dps = declare_double(store, "pid1.slew_rate_dps", pid1.slew_rate_dps, 0.0, kNoUpperBound,
+                                      "PID1 command slew limit [deg/s]; 0 = off");
+  pid1.u_min_deg = p.u_min_deg;
+  pid1.u_max_deg = p.u_max_deg;
+  pid1.nominal_period_s = period_s;
+  pid1.validate();
+
+  control::Pid2Params& pid2 = p.pid2;
+  pid2.kp = declare_double(store, "pid2.kp", pid2.kp, 0.0, kNoUpperBound,
+                           "PID2 gain on the acceleration error [deg/s per km/h/s]");
+  pid2.kd = declare_double(store, "pid2.kd", pid2.kd, 0.0, kNoUpperBound,
+                           "PID2 gain on the acceleration error's change [deg per km/h/s]");
+  pid2.t_delay_s = declare_double(store, "pid2.t_delay_s", pid2.t_delay_s, 1e-3, 600.0,
+                                  "PID2 a_target = (v_target - v) / t_delay [s]");
+  pid2.initial_deg = declare_double(store, "pid2.initial_deg", pid2.initial_deg, -20.0, 55.0,
+                                    "PID2 command at reset: the pedal contact angle [deg]");
+  pid2.u_min_deg = p.u_min_deg;
+  pid2.u_max_deg = p.u_max_deg;
+  pid2.nominal_period_s = period_s;
+  pid2.validate();
+
+  control::RandomExplorerParams& random = p.random;
+  random.step_min_deg = declare_double(store, "random.step_min_deg", random.step_min_deg, -50.0,
+                                       50.0, "Random increment lower bound [deg]");
+  random.step_max_deg = declare_double(store, "random.step_max_deg", random.step_max_deg, -50.0,
+                                       50.0, "Random increment upper bound [deg]");
+  random.initial_deg = declare_double(store, "random.initial_deg", random.initial_deg, -20.0, 55.0,
+                                      "Random command before the first tick [deg]");
+  random.seed = declare_seed(store, "random.seed", random.seed, "Random generator seed");
+  random.u_min_deg = p.u_min_deg;
+  random.u_max_deg = p.u_max_deg;
+  random.validate();
+
+  ddcnet::OptimizerParams& ddc = p.ddc.optimizer;
+  ddc.n_batch = declare_count(store, "ddc.n_batch", ddc.n_batch,
+                              "stage 1: noisy copies of the warm start (N_batch)");
+  ddc.delta_u_batch_deg = declare_double(store, "ddc.delta_u_batch_deg", ddc.delta_u_batch_deg,
+                                         0.0, 90.0, "stage 1 noise half-width [deg]");
+  ddc.n1 = declare_count(store, "ddc.n1", ddc.n1, "stage 1 updates per sequence (N_1)");
+  ddc.beta1_deg = declare_double(store, "ddc.beta1_deg", ddc.beta1_deg, 0.0, 90.0,
+                                 "stage 1 normalized step [deg]");
+  ddc.n2 = declare_count(store, "ddc.n2", ddc.n2, "stage 2 updates of the best sequence (N_2)");
+  ddc.beta2_deg = declare_double(store, "ddc.beta2_deg", ddc.beta2_deg, 0.0, 90.0,
+                                 "stage 2 normalized step [deg]");
+  ddc.alpha = declare_double(store, "ddc.alpha", ddc.alpha, 0.0, kNoUpperBound,
+                             "weight of the command smoothness term (u in rad, v in km/h)");
+  ddc.seed = declare_seed(store, "ddc.seed", ddc.seed, "optimizer noise seed");
+  ddc.u_min_deg = p.u_min_deg;
+  ddc.u_max_deg = p.u_max_deg;
+  ddc.validate();
+
+  p.ddc.offset_correction =
+      declare_bool(store, "ddc.offset_correction", p.ddc.offset_correction,
+                   "beyond the paper: correct the model's bias estimated from its prediction error");
+  ddcnet::OffsetParams& offset = p.ddc.offset;
+  offset.time_constant_s = declare_double(store, "ddc.offset.time_constant_s",
+                                          offset.time_constant_s, 1e-3, 3600.0,
+                                          "low-pass of the prediction residual [s]");
+  offset.max_offset_kmh = declare_double(store, "ddc.offset.max_offset_kmh", offset.max_offset_kmh,
+                                         0.0, 60.0, "bound of the residual estimate [km/h]");
+  offset.prediction_lag_ticks = static_cast<int>(
+      declare_integer(store, "ddc.offset.prediction_lag_ticks", offset.prediction_lag_ticks, 1,
+                      1000, "residual against the prediction made this many ticks earlier"));
+  offset.ki_per_s = declare_double(store, "ddc.offset.ki_per_s", offset.ki_per_s, 0.0,
+                                   kNoUpperBound, "integral on the tracking error [1/s]; 0 = off");
+  offset.max_integral_kmh = declare_double(store, "ddc.offset.max_integral_kmh",
+                                           offset.max_integral_kmh, 0.0, 60.0,
+                                           "bound of the integral term [km/h]");
+  offset.validate();
+  p.ddc.nominal_period_s = period_s;
+  return p;
+}
+
+ControllerParams load_controller_params(const std::string& path) {
+  core::ParameterStore store(kControllerNodeName);
+  store.set_overrides(core::load_parameter_file(path, kControllerNodeName));
+  ControllerParams params = declare_controller_params(store);
+  const std::vector<core::ParameterOverride> unknown = store.unused_overrides();
+  if (!unknown.empty()) {
+    const core::ParameterOverride& first = unknown.front();
+    throw core::ParameterError(first.source + ": " + first.parameter.name +
+                               ": unknown controller parameter");
+  }
+  return params;
+}
+
+}  // namespace ddc::controller

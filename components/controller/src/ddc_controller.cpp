@@ -1,0 +1,124 @@
+#include "ddc/controller/ddc_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace ddc::controller {
+namespace {
+
+void require_finite(double value, const char* what) {
+  if (!std::isfinite(value)) {
+    throw control::ControlError(std::string("ddc: ") + what + " = " + std::to_string(value) +
+                                ": must be finite");
+  }
+}
+
+std::optional<ddcnet::OffsetEstimator> make_offset(const DdcParams& params) {
+  if (!params.offset_correction) return std::nullopt;
+  return ddcnet::OffsetEstimator(params.offset);
+}
+
+}  // namespace
+
+const ddcnet::Model& DdcController::checked(const ddcnet::Model& model, std::string_view what) {
+  const ddcnet::NetworkShape& shape = model.shape();
+  const int expected_state = shape.state_layout.state_dim();
+  if (shape.state_dim != expected_state || shape.command_dim != 1 || shape.output_dim != 1) {
+    throw control::ControlError(
+        "ddc: " + std::string(what) + " has state_dim " + std::to_string(shape.state_dim) +
+        ", command_dim " + std::to_string(shape.command_dim) + ", output_dim " +
+        std::to_string(shape.output_dim) + ": the controller needs " +
+        std::to_string(expected_state) + ", 1 and 1 (speed, acceleration, ankle angle, ankle " +
+        "velocity and " + std::to_string(shape.state_layout.past_commands) + " past commands, " +
+        std::to_string(shape.state_layout.past_speeds) + " past speeds → ankle command → speed)");
+  }
+  return model;
+}
+
+DdcController::DdcController(const ddcnet::Model& model, const DdcParams& params)
+    : model_(checked(model, "model")),
+      params_(params),
+      optimizer_(model_, params_.optimizer),
+      history_(model_.shape().state_layout),
+      offset_(make_offset(params_)),
+      target_buffer_(static_cast<std::size_t>(horizon())) {
+  solution_.commands_deg.reserve(static_cast<std::size_t>(horizon()));
+  solution_.predicted_kmh.reserve(static_cast<std::size_t>(horizon()));
+}
+
+void DdcController::reset() {
+  optimizer_ = ddcnet::DdcOptimizer(model_, params_.optimizer);
+  history_.reset();
+  if (offset_) offset_->reset();
+  ticks_.reset();
+  solution_.commands_deg.clear();
+  solution_.predicted_kmh.clear();
+  solution_.offset_kmh = 0;
+  solution_.loss = 0;
+  solution_.valid = false;
+}
+
+void DdcController::set_model(const ddcnet::Model& model) {
+  optimizer_.set_model(checked(model, "new model"));
+  const bool same_layout = model.shape().state_layout == model_.shape().state_layout;
+  model_ = model;
+  if (!same_layout) history_ = ddcnet::StateHistory(model_.shape().state_layout);
+  target_buffer_.resize(static_cast<std::size_t>(horizon()));
+}
+
+std::span<const double> DdcController::target_profile(std::span<const double> target_kmh) {
+  if (target_kmh.empty()) throw control::ControlError("ddc: target_kmh is empty");
+  for (double target : target_kmh) require_finite(target, "target_kmh");
+  const auto n = static_cast<std::size_t>(horizon());
+  if (target_kmh.size() == 1 || target_kmh.size() == n) return target_kmh;
+  if (target_kmh.size() > n) return target_kmh.first(n);
+  // A profile ending before the horizon: the last target holds beyond it.
+  std::copy(target_kmh.begin(), target_kmh.end(), target_buffer_.begin());
+  std::fill(target_buffer_.begin() + static_cast<std::ptrdiff_t>(target_kmh.size()),
+            target_buffer_.end(), target_kmh.back());
+  return target_buffer_;
+}
+
+double DdcController::step(const control::ControlContext& ctx) {
+  const control::ControlState& s = ctx.state;
+  require_finite(s.speed_kmh, "speed_kmh");
+  require_finite(s.accel_mps2, "accel_mps2");
+  require_finite(s.ankle_deg, "ankle_deg");
+  require_finite(s.ankle_vel_dps, "ankle_vel_dps");
+  require_finite(ctx.last_command_deg, "last_command_deg");
+  const std::span<const double> target = target_profile(ctx.target_kmh);
+  const bool first_tick = ticks_.first_tick();
+  const double dt_s = ticks_.advance(ctx.time_s, params_.nominal_period_s);
+  // History before the first tick: the command the foot started from.
+  if (first_tick) history_.reset(ctx.last_command_deg);
+
+  // The order DDC-Net was trained on (stream CSV columns, DESIGN §5), then the history.
+  ddcnet::StreamRow row;
+  row.time_s = ctx.time_s;
+  row.velocity_kmh = s.speed_kmh;
+  row.acceleration_mps2 = s.accel_mps2;
+  row.joint_angle_deg = s.ankle_deg;
+  row.joint_velocity_dps = s.ankle_vel_dps;
+  row.target_kmh = target.front();
+  const std::span<const double> state = history_.state(row);
+
+  double offset_kmh = 0;
+  if (offset_) offset_kmh = offset_->update(s.speed_kmh, target.front(), dt_s);
+  const std::span<const double> offset =
+      offset_ ? std::span<const double>(&offset_kmh, 1) : std::span<const double>();
+  const ddcnet::DdcOptimizer::Solution solved = optimizer_.solve(state, target, offset);
+  if (offset_) offset_->record_prediction(solved.predicted_kmh);
+
+  solution_.commands_deg.assign(solved.commands_deg.begin(), solved.commands_deg.end());
+  solution_.predicted_kmh.assign(solved.predicted_kmh.begin(), solved.predicted_kmh.end());
+  solution_.offset_kmh = offset_kmh;
+  solution_.loss = solved.loss;
+  solution_.valid = true;
+
+  row.command_deg = solution_.commands_deg.front();
+  history_.push(row);
+  return row.command_deg;
+}
+
+}  // namespace ddc::controller

@@ -1,0 +1,53 @@
+# Parameters of the controller (ROS 2 parameter-file format, node `controller`): the single
+# source of gains for ddc_experiment and the controller node. Declared, with types, ranges
+# and descriptions, in components/controller (declare_controller_params); unknown keys are
+# rejected.
+controller:
+  ros__parameters:
+    control_rate_hz: 5.0       # Hz; t_interval = 0.2 s (DESIGN §5)
+    u_min_deg: 0.0             # deg; ankle pitch command range of every mode (DESIGN §5)
+    u_max_deg: 50.0            # deg
+
+    # PID gains: the result of tune-pid on the nominal plant (config/plant.yaml), written
+    # here unchanged from its output (tuned_gains.yaml) by:
+    #   ddc_experiment tune-pid --out /tmp/tune_nominal
+    # (seed 1, experiment.yaml's protocol; 174 gain sets x 2 targets x 40 s per PID =
+    # 13920 s = 3.9 h of robot time each, against 60 s of exploration for DDC).
+    # Re-run it whenever plant.yaml or the protocol changes; do not hand-tune.
+    pid1:
+      kp: 3.3278572310584464   # deg per km/h
+      ki: 1.0636591793889971   # deg per km/h s
+      kd: 2.108482517142912    # deg per km/h/s, on -dv/dt
+      offset_deg: 12.0         # deg; output bias = the pedal contact angle (plant.yaml pedal.contact_deg)
+      derivative_tau_s: 0.4    # s; low-pass of dv/dt
+      slew_rate_dps: 0.0       # deg/s; 0 = no slew limit
+    pid2:
+      kp: 1.499788418664912    # deg/s per km/h/s
+      kd: 2.659147948472493    # deg per km/h/s
+      t_delay_s: 0.7208434242404262  # s; a_target = (v_target - v) / t_delay
+      initial_deg: 12.0        # deg; command at reset = the pedal contact angle
+
+    random:                    # exploration rule (DESIGN §5)
+      step_min_deg: -1.0       # deg; increment U(-1, 2) deg, towards the target
+      step_max_deg: 2.0        # deg
+      initial_deg: 12.0        # deg; the pedal contact angle
+      seed: 1                  # ddc_experiment replaces it with one derived from its --seed
+
+    ddc:                       # DDC-Net control step, the paper's values (DESIGN §5)
+      n_batch: 10              # noisy copies of the warm start
+      delta_u_batch_deg: 5.0   # deg; their noise half-width
+      n1: 10                   # stage-1 updates
+      beta1_deg: 3.0           # deg; stage-1 step
+      n2: 20                   # stage-2 updates
+      beta2_deg: 0.5           # deg; stage-2 step
+      alpha: 30.0              # smoothness weight (u in rad, v in km/h)
+      seed: 1                  # ddc_experiment replaces it with one derived from its --seed
+      # Beyond the paper (DESIGN §5), off so the faithful method stays measurable: add the
+      # model's bias, estimated from its own prediction error, to its predictions in the loss.
+      offset_correction: false
+      offset:
+        time_constant_s: 2.0   # s; residual low-pass (a fast one lets acceleration transients through)
+        max_offset_kmh: 3.0    # km/h; bound of the estimate (the study saw 0.5-3 km/h of model bias)
+        prediction_lag_ticks: 1  # residual against the 1-step-ahead prediction
+        ki_per_s: 0.0          # 1/s; integral on the tracking error, 0 = off
+        max_integral_kmh: 2.0  # km/h

@@ -1,0 +1,39 @@
+# The simulated experiment's protocol (DESIGN §5), read by ddc_experiment (node name
+# `ddc_experiment`, ROS 2 parameter-file format). Gains are in controller.yaml, the physics in
+# plant.yaml.
+ddc_experiment:
+  ros__parameters:
+    seed: 1                    # master seed: plant noise, exploration, training and optimizer seeds derive from it
+
+    exploration:
+      duration_s: 60.0         # s; the paper's 60 s of random pedal motion = 300 samples at 5 Hz
+      # Random's rule pushes the pedal while v <= v_target and eases it while above, so the
+      # speed undulates around v_target with the drivetrain's lag. 7.5 km/h is the midpoint of
+      # the evaluation targets (5, 10): the undulation then spans both, instead of centring
+      # the data on one of them. Chosen before any DDC result was seen; not tuned on results.
+      target_kmh: 7.5
+
+    run:
+      duration_s: 40.0         # s; each evaluation run, from rest with the foot on the pedal
+      targets_kmh: [5.0, 10.0] # km/h; the paper's two targets
+      bands: [0.2, 0.1]        # T_conv bands as fractions of the target (20 %, 10 %)
+
+    training:
+      epochs: 100              # DESIGN §5
+      progress_every_epochs: 10
+      horizon: 30              # N (DESIGN §5)
+      hidden: [80, 50, 20]     # hidden layer widths (DESIGN §5)
+      # Beyond the paper (DESIGN §5), off so the faithful method stays measurable:
+      past_commands: 0         # K commands sent before tick t added to the initial state
+      past_speeds: 0           # M speeds measured before tick t added to the initial state
+      delta_output: false      # predict s_{t+k} - v_t instead of s_{t+k}
+
+    tune:                      # tune-pid only
+      grid_points: 5           # log-spaced points per gain axis (plus 0 for derivative gains)
+      refine_rounds: 4         # coordinate-search rounds after the grid, log step halved each
+      # Sustained oscillation (rejects a gain set): in the last 10 s of a run the speed error
+      # changes sign through the whole +-2 % band at least 4 times (two full periods of a limit
+      # cycle larger than +-2 %). Sensor noise (0.04 km/h rms, 0.6 s averaged) stays far inside.
+      oscillation_window_s: 10.0
+      oscillation_hysteresis: 0.02
+      oscillation_max_crossings: 4

@@ -1,0 +1,438 @@
+// End to end: ddc_experiment's protocol, outputs, determinism, errors, make-table and
+// tune-pid, through the real binary; plus the pieces of its library the CLI cannot isolate.
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "ddc/control/metrics.hpp"
+#include "ddc/controller/controller_params.hpp"
+#include "ddc/ddcnet/stream.hpp"
+#include "ddc/experiment/plant_setup.hpp"
+#include "ddc/experiment/results.hpp"
+#include "ddc/experiment/tune_pid.hpp"
+#include "ddc/muscle_actuator_adapter/joint_muscle_table.hpp"
+#include "ddc/plant/geometry.hpp"
+#include "ddc/plant/params.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace exp = ddc::experiment;
+
+constexpr int kFewEpochs = 5;
+constexpr std::size_t kExplorationRows = 300;  // 60 s at 5 Hz
+constexpr std::size_t kRunRows = 200;          // 40 s at 5 Hz
+// results.json carries exp::kResultDigits significant digits.
+constexpr double kResultTolerance = 1e-8;
+const std::vector<std::string> kControllers = {"pid1", "pid2", "ddc"};
+const std::vector<double> kTargets = {5.0, 10.0};
+
+struct Outcome {
+  int status;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// A fresh directory per test and process under the test temp dir (ctest runs each test in
+/// its own process, possibly in parallel), removed when the test ends.
+class Scratch {
+ public:
+  explicit Scratch(const std::string& name)
+      : dir_(fs::path(testing::TempDir()) /
+             ("ddc_e2e_" + name + "_" + std::to_string(::getpid()))) {
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  ~Scratch() {
+    std::error_code ignored;
+    fs::remove_all(dir_, ignored);
+  }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+  const fs::path& path() const { return dir_; }
+
+ private:
+  fs::path dir_;
+};
+
+Outcome run(const std::string& args, const fs::path& dir) {
+  const std::string out = (dir / "stdout.txt").string();
+  const std::string err = (dir / "stderr.txt").string();
+  const std::string command =
+      std::string(DDC_EXPERIMENT_BINARY) + " " + args + " >" + out + " 2>" + err;
+  const int raw = std::system(command.c_str());
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
+}
+
+std::string first_line(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+/// Reads a CSV with a header into columns by name.
+std::map<std::string, std::vector<double>> read_columns(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream header(line);
+  for (std::string name; std::getline(header, name, ',');) names.push_back(name);
+  std::map<std::string, std::vector<double>> columns;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string field;
+    for (const std::string& name : names) {
+      std::getline(row, field, ',');
+      columns[name].push_back(std::stod(field));
+    }
+  }
+  return columns;
+}
+
+/// One full run with few epochs, shared by the tests that only read its outputs.
+class ExperimentRun : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new Scratch("run");
+    outcome_ = new Outcome(run("run --seed 3 --epochs " + std::to_string(kFewEpochs) +
+                                   " --out " + dir().string(),
+                               dir()));
+  }
+  static void TearDownTestSuite() {
+    delete outcome_;
+    delete scratch_;
+  }
+  static const fs::path& dir() { return scratch_->path(); }
+  static const Outcome& outcome() { return *outcome_; }
+
+ private:
+  static Scratch* scratch_;
+  static Outcome* outcome_;
+};
+Scratch* ExperimentRun::scratch_ = nullptr;
+Outcome* ExperimentRun::outcome_ = nullptr;
+
+TEST_F(ExperimentRun, FinishesAndPrintsTheTable) {
+  ASSERT_EQ(outcome().status, 0) << outcome().err;
+  EXPECT_NE(outcome().out.find("Tconv20% s"), std::string::npos) << outcome().out;
+  for (const std::string& c : kControllers) {
+    EXPECT_NE(outcome().out.find(c), std::string::npos) << outcome().out;
+  }
+}
+
+TEST_F(ExperimentRun, ReportsOneProgressLinePerPhaseAndEpochBatch) {
+  ASSERT_EQ(outcome().status, 0) << outcome().err;
+  EXPECT_NE(outcome().err.find("exploration: 60.0 s, 300 samples"), std::string::npos);
+  EXPECT_NE(outcome().err.find("training: epoch 5/5"), std::string::npos) << outcome().err;
+  EXPECT_NE(outcome().err.find("run ddc_10kmh:"), std::string::npos);
+}
+
+TEST_F(ExperimentRun, ResultsJsonHasEveryControllerAtEveryTarget) {
+  ASSERT_EQ(outcome().status, 0) << outcome().err;
+  const YAML::Node root = YAML::LoadFile((dir() / "results.json").string());
+  const YAML::Node runs = root["runs"];
+  ASSERT_EQ(runs.size(), kControllers.size() * kTargets.size());
+  std::size_t i = 0;
+  for (double target : kTargets) {
+    for (const std::string& controller : kControllers) {
+      const YAML::Node r = runs[i++];
+      EXPECT_EQ(r["controller"].as<std::string>(), controller);
+      EXPECT_EQ(r["target_kmh"].as<double>(), target);
+      for (const char* key : {"t_conv_20_s", "t_conv_10_s", "rms_kmh"}) {
+        ASSERT_TRUE(r[key]) << key;
+        if (!r[key].IsNull()) {
+          EXPECT_GE(r[key].as<double>(), 0.0) << key;
+        }
+      }
+      EXPECT_GE(r["overshoot_pct"].as<double>(), 0.0);
+      EXPECT_GT(r["command_tv_deg"].as<double>(), 0.0);
+    }
+  }
+}
+
+TEST_F(ExperimentRun, ResultsAreTheMetricsOfTheRecordedSpeedFrames) {
+  ASSERT_EQ(outcome().status, 0) << outcome().err;
+  const YAML::Node runs = YAML::LoadFile((dir() / "results.json").string())["runs"];
+  for (const YAML::Node& r : runs) {
+    const std::string name =
+        exp::run_name(r["controller"].as<std::string>(), r["target_kmh"].as<double>());
+    auto frames = read_columns((dir() / (name + "_frames.csv")).string());
+    const double target = r["target_kmh"].as<double>();
+    const auto t20 = ddc::control::t_conv(frames["time_s"], frames["speed_kmh"], target, 0.2);
+    ASSERT_EQ(r["t_conv_20_s"].IsNull(), !t20.has_value()) << name;
+    if (t20) {
+      EXPECT_NEAR(r["t_conv_20_s"].as<double>(), *t20, kResultTolerance * *t20) << name;
+    }
+    const double overshoot = ddc::control::overshoot_pct(frames["speed_kmh"], target);
+    EXPECT_NEAR(r["overshoot_pct"].as<double>(), overshoot, kResultTolerance * overshoot) << name;
+    const auto stream = ddc::ddcnet::read_stream_csv((dir() / (name + ".csv")).string());
+    std::vector<double> commands;
+    for (const auto& row : stream) commands.push_back(row.command_deg);
+    const double tv = ddc::control::total_variation(commands);
+    EXPECT_NEAR(r["command_tv_deg"].as<double>(), tv, kResultTolerance * tv) << name;
+  }
+}
+
+TEST_F(ExperimentRun, ResultsCsvHasTheSameRows) {
+  ASSERT_EQ(outcome().status, 0) << outcome().err;
+  const std::string csv = (dir() / "results.csv").string();
+  EXPECT_EQ(first_line(csv),
+            "controller,target_kmh,t_conv_20_s,t_conv_10_s,overshoot_pct,rms_kmh,command_tv_deg");
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  std::size_t rows = 0;
+  for (; std::getline(in, line); ++rows) {
+    EXPECT_EQ(line.rfind(kControllers[rows % 3] + ",", 0), 0u) << line;
+  }
+  EXPECT_EQ(rows, kControllers.size() * kTargets.size());
+}
+
+TEST_F(ExperimentRun, WritesStreamCsvsInTheTrainersFormat) {
+  ASSERT_EQ(outcome().status, 0) << outcome().err;
+  const auto exploration = ddc::ddcnet::read_stream_csv((dir() / "exploration.csv").string());
+  ASSERT_EQ(exploration.size(), kExplorationRows);
+  EXPECT_EQ(first_line((dir() / "exploration.csv").string()), ddc::ddcnet::kStreamCsvHeader);
+  for (std::size_t k = 0; k < exploration.size(); ++k) {
+    EXPECT_NEAR(exploration[k].time_s, 0.2 * static_cast<double>(k), 1e-9);
+  }
+  for (double target : kTargets) {
+    for (const std::string& controller : kControllers) {
+      const std::string path = (dir() / (exp::run_name(controller, target) + ".csv")).string();
+      const auto rows = ddc::ddcnet::read_stream_csv(path);
+      ASSERT_EQ(rows.size(), kRunRows) << path;
+      EXPECT_EQ(rows.front().velocity_kmh, 0.0) << path << ": a run starts from rest";
+      EXPECT_EQ(rows.front().acceleration_mps2, 0.0) << path;
+      for (const auto& row : rows) ASSERT_EQ(row.target_kmh, target) << path;
+    }
+  }
+}
+
+TEST_F(ExperimentRun, ExplorationMovesTheCar) {
+  ASSERT_EQ(outcome().status, 0) << outcome().err;
+  const auto rows = ddc::ddcnet::read_stream_csv((dir() / "exploration.csv").string());
+  double top = 0;
+  for (const auto& row : rows) top = std::max(top, row.velocity_kmh);
+  EXPECT_GT(top, 5.0) << "60 s of Random exploration never passed 5 km/h";
+}
+
+TEST_F(ExperimentRun, DrawsEveryPlotWhenGnuplotIsInstalled) {
+  ASSERT_EQ(outcome().status, 0) << outcome().err;
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) GTEST_SKIP() << "no gnuplot";
+  EXPECT_GT(fs::file_size(dir() / "plots" / "overview.png"), 1000u);
+  EXPECT_GT(fs::file_size(dir() / "plots" / "exploration.png"), 1000u);
+  for (double target : kTargets) {
+    for (const std::string& controller : kControllers) {
+      EXPECT_GT(fs::file_size(dir() / "plots" / (exp::run_name(controller, target) + ".png")),
+                1000u);
+    }
+  }
+}
+
+TEST(Experiment, SameSeedGivesTheSameResultsJsonBitForBit) {
+  const Scratch scratch("determinism");
+  const fs::path& dir = scratch.path();
+  const std::string common = "run --no-plots --epochs " + std::to_string(kFewEpochs);
+  ASSERT_EQ(run(common + " --seed 11 --out " + (dir / "a").string(), dir).status, 0);
+  ASSERT_EQ(run(common + " --seed 11 --out " + (dir / "b").string(), dir).status, 0);
+  ASSERT_EQ(run(common + " --seed 12 --out " + (dir / "c").string(), dir).status, 0);
+  const std::string a = slurp((dir / "a" / "results.json").string());
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a, slurp((dir / "b" / "results.json").string()));
+  EXPECT_EQ(slurp((dir / "a" / "exploration.csv").string()),
+            slurp((dir / "b" / "exploration.csv").string()));
+  // A different seed explores differently (so the equality above is not vacuous).
+  EXPECT_NE(slurp((dir / "a" / "exploration.csv").string()),
+            slurp((dir / "c" / "exploration.csv").string()));
+}
+
+TEST(Experiment, BadSetKeyFailsNamingIt) {
+  const Scratch scratch("bad_set");
+  const fs::path& dir = scratch.path();
+  const Outcome o = run("run --set coms.inertial=2 --out " + (dir / "out").string(), dir);
+  EXPECT_EQ(o.status, 1);
+  EXPECT_NE(o.err.find("coms.inertial"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir / "out" / "results.json"));
+}
+
+TEST(Experiment, BadSetValueFailsNamingIt) {
+  const Scratch scratch("bad_value");
+  const fs::path& dir = scratch.path();
+  const Outcome o = run("run --set coms.inertia=-1 --out " + (dir / "out").string(), dir);
+  EXPECT_EQ(o.status, 1);
+  EXPECT_NE(o.err.find("coms.inertia"), std::string::npos) << o.err;
+}
+
+TEST(Experiment, UnknownOptionIsAUsageError) {
+  const Scratch scratch("usage");
+  const fs::path& dir = scratch.path();
+  const Outcome o = run("run --sead 3", dir);
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("--sead"), std::string::npos) << o.err;
+}
+
+TEST(Experiment, SetOverridesThePlant) {
+  const Scratch scratch("set");
+  const fs::path& dir = scratch.path();
+  const std::string common = "run --no-plots --epochs 1 --seed 5";
+  ASSERT_EQ(run(common + " --out " + (dir / "a").string(), dir).status, 0);
+  ASSERT_EQ(run(common + " --set coms.inertia=1.8 --out " + (dir / "b").string(), dir).status, 0);
+  EXPECT_NE(slurp((dir / "a" / "pid1_5kmh.csv").string()),
+            slurp((dir / "b" / "pid1_5kmh.csv").string()));
+}
+
+TEST(MakeTable, OutputLoadsAndMatchesTheNominalGeometry) {
+  const Scratch scratch("make_table");
+  const fs::path& dir = scratch.path();
+  const std::string table_path = (dir / "table.yaml").string();
+  const Outcome o = run("make-table --out " + table_path, dir);
+  ASSERT_EQ(o.status, 0) << o.err;
+  const auto table = ddc::muscle::JointMuscleTable::load(table_path);
+  const ddc::plant::PlantParams params =
+      ddc::plant::load_plant_params(DDC_CONFIG_DIR "/plant.yaml");
+  EXPECT_EQ(table.min_angle_deg(), params.ankle.limit_min_deg);
+  EXPECT_EQ(table.max_angle_deg(), params.ankle.limit_max_deg);
+  ASSERT_GE(table.angles_deg().size(), 20u);
+  for (std::size_t row = 0; row < table.angles_deg().size(); ++row) {
+    const double angle = table.angles_deg()[row];
+    for (int m = 0; m < ddc::plant::kMuscleCount; ++m) {
+      EXPECT_EQ(table.row_lengths_m(row)[static_cast<std::size_t>(m)],
+                ddc::plant::nominal_path_length_m(params, m, angle))
+          << "row " << row << " muscle " << m;
+    }
+  }
+}
+
+TEST(MakeTable, ShippedTableIsTheNominalPlantsTable) {
+  const auto shipped = ddc::muscle::JointMuscleTable::load(DDC_CONFIG_DIR "/joint_muscle_table.yaml");
+  const auto built = exp::make_joint_muscle_table(
+      ddc::plant::load_plant_params(DDC_CONFIG_DIR "/plant.yaml"));
+  ASSERT_EQ(shipped.angles_deg().size(), built.angles_deg().size())
+      << "regenerate with: ddc_experiment make-table";
+  for (std::size_t row = 0; row < built.angles_deg().size(); ++row) {
+    EXPECT_EQ(shipped.angles_deg()[row], built.angles_deg()[row]);
+    for (std::size_t m = 0; m < built.muscle_count(); ++m) {
+      EXPECT_EQ(shipped.row_lengths_m(row)[m], built.row_lengths_m(row)[m])
+          << "row " << row << "; regenerate with: ddc_experiment make-table";
+    }
+  }
+}
+
+TEST(TunePid, ReportsRobotTimeAndWritesLoadableGains) {
+  const Scratch scratch("tune");
+  const fs::path& dir = scratch.path();
+  // A small search: 2 grid points per axis, 1 refinement round, 20 s runs.
+  std::ofstream(dir / "experiment.yaml")
+      << "ddc_experiment:\n  ros__parameters:\n    run:\n      duration_s: 20.0\n"
+         "    tune:\n      grid_points: 2\n      refine_rounds: 1\n";
+  const Outcome o =
+      run("tune-pid --config " + (dir / "experiment.yaml").string() + " --out " + dir.string(), dir);
+  ASSERT_EQ(o.status, 0) << o.err;
+  // Each controller: a 2 × 2 × 3 grid (kd also 0) + at most 6 refinements, each gain set run
+  // at both targets; robot time = runs × 20 s.
+  for (const std::string controller : {"pid1", "pid2"}) {
+    const std::regex line(controller +
+                          R"(: (\d+) gain sets, \d+ rejected for sustained oscillation, (\d+) runs of 20 s = (\d+) s)");
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(o.out, m, line)) << o.out;
+    const int sets = std::stoi(m[1]);
+    const int runs = std::stoi(m[2]);
+    EXPECT_GE(sets, 12);
+    EXPECT_LE(sets, 18);
+    EXPECT_EQ(runs, 2 * sets);
+    EXPECT_EQ(std::stoi(m[3]), 20 * runs);
+  }
+  EXPECT_NE(o.out.find("against 60 s of Random exploration"), std::string::npos) << o.out;
+  const auto gains = ddc::controller::load_controller_params((dir / "tuned_gains.yaml").string());
+  EXPECT_GE(gains.pid1.kp, 0.2);
+  EXPECT_LE(gains.pid1.kp, 10.0);
+  EXPECT_GE(gains.pid2.t_delay_s, 0.3);
+  EXPECT_LE(gains.pid2.t_delay_s, 10.0);
+}
+
+TEST(PlantFile, VariantAppliesItsOverridesToItsBase) {
+  const Scratch scratch("variant");
+  const fs::path& dir = scratch.path();
+  fs::copy_file(DDC_CONFIG_DIR "/plant.yaml", dir / "plant.yaml");
+  fs::create_directories(dir / "plants");
+  std::ofstream(dir / "plants" / "heavy.yaml")
+      << "base: ../plant.yaml\nset: {coms.inertia: 1.8, body_image_error.r_scale: [0.1, 0.0, -0.1]}\n";
+  const auto variant = exp::load_plant_file((dir / "plants" / "heavy.yaml").string());
+  auto expected = ddc::plant::load_plant_params((dir / "plant.yaml").string());
+  ddc::plant::apply_override(expected, "coms.inertia", "1.8");
+  ddc::plant::apply_override(expected, "body_image_error.r_scale", "[0.1, 0.0, -0.1]");
+  EXPECT_EQ(variant.coms.inertia, 1.8);
+  EXPECT_EQ(variant.body_image_error.r_scale, expected.body_image_error.r_scale);
+  EXPECT_EQ(variant.coms.delay, expected.coms.delay);
+}
+
+TEST(PlantFile, VariantWithAnUnknownKeyFailsNamingFileAndLine) {
+  const Scratch scratch("variant_bad");
+  const fs::path& dir = scratch.path();
+  fs::copy_file(DDC_CONFIG_DIR "/plant.yaml", dir / "plant.yaml");
+  std::ofstream(dir / "bad.yaml") << "base: plant.yaml\nset:\n  coms.inertia: 1.8\n  coms.nope: 2\n";
+  try {
+    exp::load_plant_file((dir / "bad.yaml").string());
+    FAIL() << "unknown key accepted";
+  } catch (const ddc::plant::PlantConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("bad.yaml:4"), std::string::npos) << what;
+    EXPECT_NE(what.find("coms.nope"), std::string::npos) << what;
+  }
+}
+
+TEST(PlantFile, VariantCycleIsRejected) {
+  const Scratch scratch("variant_cycle");
+  const fs::path& dir = scratch.path();
+  std::ofstream(dir / "a.yaml") << "base: b.yaml\n";
+  std::ofstream(dir / "b.yaml") << "base: a.yaml\n";
+  EXPECT_THROW(exp::load_plant_file((dir / "a.yaml").string()), ddc::plant::PlantConfigError);
+}
+
+TEST(Oscillation, CountsOnlySignChangesThroughTheHysteresisBandInTheWindow) {
+  exp::Episode e;
+  const exp::OscillationRule rule{10.0, 0.02, 4};
+  // 40 s at 50 Hz around 10 km/h: a 4 s-period sine of ±0.5 km/h from t = 28 s, of ±0.1 km/h
+  // (inside the ±0.2 km/h band) before.
+  for (int i = 0; i <= 2000; ++i) {
+    const double t = i * 0.02;
+    const double amplitude = t >= 28.0 ? 0.5 : 0.1;
+    e.frame_time_s.push_back(t);
+    e.frame_speed_kmh.push_back(10.0 + amplitude * std::sin(2.0 * M_PI * t / 4.0));
+  }
+  // Window [30, 40]: below, above, below, above, below the band → 4 changes.
+  EXPECT_EQ(exp::error_sign_changes(e, 10.0, rule), 4);
+  // A band wider than the amplitude sees nothing.
+  EXPECT_EQ(exp::error_sign_changes(e, 10.0, {10.0, 0.06, 4}), 0);
+}
+
+TEST(Results, JsonWritesNullForNeverConverged) {
+  exp::ResultsTable table;
+  table.band_fractions = {0.2, 0.1};
+  table.runs.push_back({"ddc", 10.0, {std::nullopt, std::nullopt}, 0.0, std::nullopt, 12.5});
+  const std::string json = exp::results_json(table);
+  EXPECT_NE(json.find("\"t_conv_20_s\": null, \"t_conv_10_s\": null"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"rms_kmh\": null"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"command_tv_deg\": 12.5"), std::string::npos) << json;
+}
+
+}  // namespace

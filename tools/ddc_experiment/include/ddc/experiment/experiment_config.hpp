@@ -1,0 +1,56 @@
+#pragma once
+/// @file
+/// The protocol of the simulated experiment (DESIGN §5), read from config/experiment.yaml.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "ddc/core/parameters.hpp"
+
+namespace ddc::experiment {
+
+/// Node name of the experiment in parameter files.
+inline constexpr const char* kExperimentNodeName = "ddc_experiment";
+
+/// When a PID run counts as oscillating (tune-pid rejects such gains): in the last window_s of
+/// the run the speed error v − target changes sign, through a hysteresis band of
+/// ±hysteresis_fraction · target, at least max_crossings times.
+struct OscillationRule {
+  double window_s = 10.0;
+  double hysteresis_fraction = 0.02;
+  int max_crossings = 4;
+};
+
+struct ExperimentConfig {
+  std::uint64_t seed = 1;                        ///< master seed; every other seed derives from it
+  double exploration_duration_s = 60.0;          ///< Random exploration length [s] (300 samples at 5 Hz)
+  double exploration_target_kmh = 7.5;           ///< v_target of the Random rule [km/h]
+  double run_duration_s = 40.0;                  ///< each evaluation run [s]
+  std::vector<double> targets_kmh = {5.0, 10.0}; ///< evaluation targets [km/h]
+  std::vector<double> bands = {0.2, 0.1};        ///< T_conv bands, fractions of the target
+  int training_epochs = 100;                     ///< DDC-Net epochs (DESIGN §5)
+  int progress_every_epochs = 10;                ///< one progress line per this many epochs
+  int horizon = 30;                              ///< N: commands and predicted speeds per window
+  std::vector<int> hidden = {80, 50, 20};        ///< DDC-Net hidden layer widths
+  // Beyond the paper (DESIGN §5), off by default so the faithful method stays measurable:
+  int past_commands = 0;                         ///< K commands sent before tick t in i_t
+  int past_speeds = 0;                           ///< M speeds measured before tick t in i_t
+  bool delta_output = false;                     ///< network predicts s_{t+k} − v_t
+  OscillationRule oscillation;                   ///< tune-pid's rejection rule
+  int tune_grid_points = 5;                      ///< tune-pid: grid points per gain (log-spaced)
+  int tune_refine_rounds = 4;                    ///< tune-pid: coordinate-search rounds after the grid
+
+  /// Seconds of run counted for a T_conv that never happened (tune-pid's cost).
+  double never_converged_cost_s() const { return 2.0 * run_duration_s; }
+};
+
+/// Declares every key on @p store (types, ranges, descriptions) and returns the values.
+ExperimentConfig declare_experiment_config(core::ParameterStore& store);
+
+/// Reads the `ddc_experiment` entries of a ROS 2-format parameter file.
+/// @throws core::ParameterFileError / core::ParameterError naming the key, value and file:line
+///         (also for unknown keys).
+ExperimentConfig load_experiment_config(const std::string& path);
+
+}  // namespace ddc::experiment

@@ -1,0 +1,199 @@
+#include "ddc/experiment/cli.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+
+#include "ddc/experiment/atomic_file.hpp"
+#include "ddc/experiment/plant_setup.hpp"
+#include "ddc/experiment/plots.hpp"
+#include "ddc/experiment/tune_pid.hpp"
+
+namespace ddc::experiment {
+namespace {
+
+template <class T>
+T parse_number(const std::string& option, const std::string& text) {
+  T value{};
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc{} || end != text.data() + text.size()) {
+    throw UsageError(option + " " + text + ": not a valid number");
+  }
+  return value;
+}
+
+std::string fixed(double value, int decimals) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
+  return buffer;
+}
+
+void print_outcome(std::ostream& out, const TuneOutcome& o, const ExperimentConfig& config) {
+  out << o.controller << ": " << o.candidates << " gain sets, " << o.rejected_oscillating
+      << " rejected for sustained oscillation, " << o.runs << " runs of "
+      << fixed(config.run_duration_s, 0) << " s = " << fixed(o.robot_time_s, 0) << " s ("
+      << fixed(o.robot_time_s / 60.0, 1) << " min) of robot time\n  best:";
+  for (std::size_t i = 0; i < o.axes.size(); ++i) {
+    out << " " << o.axes[i].name << " = " << format_number(o.best.gains[i]);
+  }
+  out << "\n  cost " << fixed(o.best.cost, 2) << " s;";
+  std::size_t k = 0;
+  for (double target : config.targets_kmh) {
+    for (double band : config.bands) {
+      const std::optional<double>& t = o.best.t_conv_s.at(k++);
+      out << " T_conv(" << std::lround(band * 100) << "%)@" << format_number(target) << " "
+          << (t ? fixed(*t, 2) + " s" : std::string("never")) << ";";
+    }
+  }
+  out << "\n";
+}
+
+int make_table(const CliOptions& options, std::ostream& out) {
+  plant::PlantParams params = load_plant_file(options.plant_path);
+  apply_overrides(params, options.set);
+  const muscle::JointMuscleTable table = make_joint_muscle_table(params);
+  table.save(options.out);
+  out << "make-table: " << options.out << ": " << table.muscle_names().size() << " muscles, "
+      << fixed(table.min_angle_deg(), 1) << " .. " << fixed(table.max_angle_deg(), 1)
+      << " deg, nominal geometry of " << options.plant_path << "\n";
+  return 0;
+}
+
+int tune(const CliOptions& options, std::ostream& out, std::ostream& err) {
+  const ExperimentSetup setup = load_setup(options);
+  const TuneReport report = tune_pid(setup, [&err](const std::string& line) {
+    err << "ddc_experiment: " << line << std::endl;
+  });
+  print_outcome(out, report.pid1_outcome, setup.experiment);
+  print_outcome(out, report.pid2_outcome, setup.experiment);
+  const double total_s = report.pid1_outcome.robot_time_s + report.pid2_outcome.robot_time_s;
+  out << "robot time of the search: " << fixed(total_s, 0) << " s (" << fixed(total_s / 60.0, 1)
+      << " min) for both PIDs, against " << fixed(setup.experiment.exploration_duration_s, 0)
+      << " s of Random exploration for DDC\n";
+  std::filesystem::create_directories(options.out);
+  const std::string path = options.out + "/tuned_gains.yaml";
+  write_file_atomically(path, tuned_gains_yaml(report));
+  out << "tuned gains (controller.yaml fragment) -> " << path << "\n" << tuned_gains_yaml(report);
+  return 0;
+}
+
+int run(const CliOptions& options, std::ostream& out, std::ostream& err) {
+  const ExperimentSetup setup = load_setup(options);
+  std::filesystem::create_directories(options.out);
+  const Progress progress = [&err](const std::string& line) {
+    err << "ddc_experiment: " << line << std::endl;
+  };
+  const ExperimentResult result = run_experiment(setup, options.out, progress);
+  if (options.plots) {
+    if (write_plots(result, setup.experiment, options.out)) {
+      progress("plots: " + options.out + "/plots/*.png");
+    } else {
+      progress("plots: gnuplot not found; script left in " + options.out + "/plots/plots.gp");
+    }
+  }
+  // The equivalent full command line, so the table can be reproduced from the printout.
+  out << "ddc_experiment run --plant " << options.plant_path << " --config " << options.config_path
+      << " --controller " << options.controller_path << " --table " << options.table_path
+      << " --seed " << setup.experiment.seed << " --epochs " << setup.experiment.training_epochs;
+  for (const std::string& s : options.set) out << " --set " << s;
+  out << "\n" << format_table(result.table);
+  return 0;
+}
+
+}  // namespace
+
+std::string usage() {
+  return "usage: ddc_experiment [run|make-table|tune-pid] [options]\n"
+         "  run         exploration -> training -> PID1/PID2/DDC at every target (default)\n"
+         "  make-table  write the joint-to-muscle table from the plant's nominal geometry\n"
+         "  tune-pid    grid + coordinate search of PID1 and PID2 gains on the plant\n"
+         "options:\n"
+         "  --plant FILE       plant file, plain or variant (base: + set:)\n"
+         "  --set KEY=VALUE    plant override, repeatable (e.g. --set coms.delay=0.6)\n"
+         "  --seed N           master seed (replaces experiment.yaml's)\n"
+         "  --epochs N         DDC-Net training epochs (replaces experiment.yaml's)\n"
+         "  --out PATH         output directory (run, tune-pid) or table file (make-table)\n"
+         "  --config FILE      experiment protocol (experiment.yaml)\n"
+         "  --controller FILE  controller parameters (controller.yaml)\n"
+         "  --table FILE       joint-to-muscle table\n"
+         "  --no-plots         skip gnuplot\n";
+}
+
+CliOptions parse_cli(const std::vector<std::string>& args, const std::string& config_dir) {
+  CliOptions o;
+  std::size_t i = 0;
+  if (i < args.size() && !args[i].starts_with("--")) {
+    const std::string& mode = args[i++];
+    if (mode == "run") {
+      o.mode = Mode::kRun;
+    } else if (mode == "make-table") {
+      o.mode = Mode::kMakeTable;
+    } else if (mode == "tune-pid") {
+      o.mode = Mode::kTunePid;
+    } else {
+      throw UsageError("unknown mode '" + mode + "' (run, make-table, tune-pid)");
+    }
+  }
+  const std::string dir = config_dir.empty() ? std::string("config") : config_dir;
+  o.plant_path = dir + "/plant.yaml";
+  o.config_path = dir + "/experiment.yaml";
+  o.controller_path = dir + "/controller.yaml";
+  o.table_path = dir + "/joint_muscle_table.yaml";
+  o.out = o.mode == Mode::kMakeTable ? o.table_path : std::string("experiment_out");
+
+  for (; i < args.size(); ++i) {
+    const std::string& option = args[i];
+    if (option == "--no-plots") {
+      o.plots = false;
+      continue;
+    }
+    if (i + 1 >= args.size()) throw UsageError(option + ": missing value");
+    const std::string& value = args[++i];
+    if (option == "--plant") {
+      o.plant_path = value;
+    } else if (option == "--set") {
+      o.set.push_back(value);
+    } else if (option == "--seed") {
+      o.seed = parse_number<std::uint64_t>(option, value);
+    } else if (option == "--epochs") {
+      o.epochs = parse_number<int>(option, value);
+      if (*o.epochs < 1) throw UsageError("--epochs " + value + ": must be >= 1");
+    } else if (option == "--out") {
+      o.out = value;
+    } else if (option == "--config") {
+      o.config_path = value;
+    } else if (option == "--controller") {
+      o.controller_path = value;
+    } else if (option == "--table") {
+      o.table_path = value;
+    } else {
+      throw UsageError("unknown option '" + option + "'");
+    }
+  }
+  return o;
+}
+
+ExperimentSetup load_setup(const CliOptions& options) {
+  plant::PlantParams plant_params = load_plant_file(options.plant_path);
+  apply_overrides(plant_params, options.set);
+  ExperimentConfig config = load_experiment_config(options.config_path);
+  if (options.seed) config.seed = *options.seed;
+  if (options.epochs) config.training_epochs = *options.epochs;
+  return ExperimentSetup{std::move(plant_params),
+                         controller::load_controller_params(options.controller_path),
+                         std::move(config), muscle::JointMuscleTable::load(options.table_path)};
+}
+
+int run_cli(const CliOptions& options, std::ostream& out, std::ostream& err) {
+  switch (options.mode) {
+    case Mode::kMakeTable:
+      return make_table(options, out);
+    case Mode::kTunePid:
+      return tune(options, out, err);
+    case Mode::kRun:
+      break;
+  }
+  return run(options, out, err);
+}
+
+}  // namespace ddc::experiment

@@ -1,0 +1,128 @@
+#include "ddc/experiment/experiment_config.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+#include "ddc/core/parameter_file.hpp"
+
+namespace ddc::experiment {
+namespace {
+
+core::ParameterDescriptor describe(std::string name, core::ParameterType type,
+                                   std::string description) {
+  core::ParameterDescriptor d;
+  d.name = std::move(name);
+  d.type = type;
+  d.description = std::move(description);
+  d.read_only = true;
+  return d;
+}
+
+double real(core::ParameterStore& store, std::string name, double value, double from, double to,
+            std::string description) {
+  core::ParameterDescriptor d = describe(name, core::ParameterType::Double, std::move(description));
+  d.floating_point_range = core::FloatingPointRange{from, to, 0.0};
+  store.declare(std::move(d), value);
+  return store.get_as<double>(name);
+}
+
+std::int64_t integer(core::ParameterStore& store, std::string name, std::int64_t value,
+                     std::int64_t from, std::int64_t to, std::string description) {
+  core::ParameterDescriptor d = describe(name, core::ParameterType::Integer, std::move(description));
+  d.integer_range = core::IntegerRange{from, to, 0};
+  store.declare(std::move(d), value);
+  return store.get_as<std::int64_t>(name);
+}
+
+std::vector<double> reals(core::ParameterStore& store, std::string name, std::vector<double> value,
+                          double from, double to, std::string description) {
+  core::ParameterDescriptor d =
+      describe(name, core::ParameterType::DoubleArray, std::move(description));
+  d.floating_point_range = core::FloatingPointRange{from, to, 0.0};
+  store.declare(std::move(d), std::move(value));
+  std::vector<double> result = store.get_as<std::vector<double>>(name);
+  if (result.empty()) throw core::ParameterError(name + " = []: must not be empty");
+  return result;
+}
+
+std::vector<int> integers(core::ParameterStore& store, std::string name, std::vector<int> value,
+                          std::int64_t from, std::int64_t to, std::string description) {
+  core::ParameterDescriptor d =
+      describe(name, core::ParameterType::IntegerArray, std::move(description));
+  d.integer_range = core::IntegerRange{from, to, 0};
+  store.declare(std::move(d), std::vector<std::int64_t>(value.begin(), value.end()));
+  const auto result = std::get<std::vector<std::int64_t>>(store.get(name));
+  if (result.empty()) throw core::ParameterError(name + " = []: must not be empty");
+  return std::vector<int>(result.begin(), result.end());
+}
+
+}  // namespace
+
+ExperimentConfig declare_experiment_config(core::ParameterStore& store) {
+  ExperimentConfig c;
+  c.seed = static_cast<std::uint64_t>(
+      integer(store, "seed", static_cast<std::int64_t>(c.seed), 0,
+              std::numeric_limits<std::int64_t>::max(), "master seed of the whole experiment"));
+  c.exploration_duration_s = real(store, "exploration.duration_s", c.exploration_duration_s, 1.0,
+                                  3600.0, "Random exploration length [s]");
+  c.exploration_target_kmh = real(store, "exploration.target_kmh", c.exploration_target_kmh, 0.0,
+                                  60.0, "v_target of the Random exploration rule [km/h]");
+  c.run_duration_s = real(store, "run.duration_s", c.run_duration_s, 1.0, 3600.0,
+                          "length of each evaluation run [s]");
+  c.targets_kmh = reals(store, "run.targets_kmh", c.targets_kmh, 0.1, 60.0,
+                        "evaluation speed targets [km/h]");
+  c.bands = reals(store, "run.bands", c.bands, 0.001, 1.0,
+                  "T_conv bands as fractions of the target (0.2 = 20 %)");
+  c.training_epochs = static_cast<int>(
+      integer(store, "training.epochs", c.training_epochs, 1, 100000, "DDC-Net training epochs"));
+  c.progress_every_epochs =
+      static_cast<int>(integer(store, "training.progress_every_epochs", c.progress_every_epochs, 1,
+                               100000, "one progress line per this many epochs"));
+  c.horizon = static_cast<int>(
+      integer(store, "training.horizon", c.horizon, 1, 1000, "N: horizon of DDC-Net [ticks]"));
+  c.hidden = integers(store, "training.hidden", c.hidden, 1, 10000, "DDC-Net hidden layer widths");
+  c.past_commands = static_cast<int>(integer(store, "training.past_commands", c.past_commands, 0,
+                                             100, "beyond the paper: K past commands in i_t"));
+  c.past_speeds = static_cast<int>(integer(store, "training.past_speeds", c.past_speeds, 0, 100,
+                                           "beyond the paper: M past speeds in i_t"));
+  {
+    core::ParameterDescriptor d = describe("training.delta_output", core::ParameterType::Bool,
+                                           "beyond the paper: predict speed changes from v_t");
+    store.declare(std::move(d), c.delta_output);
+    c.delta_output = store.get_as<bool>("training.delta_output");
+  }
+  c.oscillation.window_s = real(store, "tune.oscillation_window_s", c.oscillation.window_s, 0.2,
+                                3600.0, "tail of a run checked for sustained oscillation [s]");
+  c.oscillation.hysteresis_fraction =
+      real(store, "tune.oscillation_hysteresis", c.oscillation.hysteresis_fraction, 0.0, 1.0,
+           "error sign changes count only through +-this fraction of the target");
+  c.oscillation.max_crossings =
+      static_cast<int>(integer(store, "tune.oscillation_max_crossings", c.oscillation.max_crossings,
+                               1, 100000, "this many sign changes in the window = oscillating"));
+  c.tune_grid_points = static_cast<int>(
+      integer(store, "tune.grid_points", c.tune_grid_points, 2, 50, "grid points per gain"));
+  c.tune_refine_rounds = static_cast<int>(integer(store, "tune.refine_rounds", c.tune_refine_rounds,
+                                                  0, 100, "coordinate-search rounds"));
+  if (c.run_duration_s <= c.oscillation.window_s) {
+    throw core::ParameterError("tune.oscillation_window_s = " +
+                               std::to_string(c.oscillation.window_s) +
+                               ": must be shorter than run.duration_s");
+  }
+  return c;
+}
+
+ExperimentConfig load_experiment_config(const std::string& path) {
+  core::ParameterStore store(kExperimentNodeName);
+  store.set_overrides(core::load_parameter_file(path, kExperimentNodeName));
+  ExperimentConfig config = declare_experiment_config(store);
+  const std::vector<core::ParameterOverride> unknown = store.unused_overrides();
+  if (!unknown.empty()) {
+    throw core::ParameterError(unknown.front().source + ": " + unknown.front().parameter.name +
+                               ": unknown experiment parameter");
+  }
+  return config;
+}
+
+}  // namespace ddc::experiment

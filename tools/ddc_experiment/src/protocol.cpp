@@ -1,0 +1,260 @@
+#include "ddc/experiment/protocol.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "ddc/control/metrics.hpp"
+#include "ddc/control/pid1.hpp"
+#include "ddc/control/pid2.hpp"
+#include "ddc/control/random_explorer.hpp"
+#include "ddc/controller/ddc_controller.hpp"
+#include "ddc/ddcnet/model.hpp"
+#include "ddc/ddcnet/stream.hpp"
+#include "ddc/experiment/atomic_file.hpp"
+#include "ddc/plant/plant.hpp"
+
+namespace ddc::experiment {
+namespace {
+
+// Stream numbers of Seeds::derive; fixed forever so a seed keeps its meaning.
+constexpr std::uint64_t kExplorationPlantStream = 1;
+constexpr std::uint64_t kExplorerStream = 2;
+constexpr std::uint64_t kTrainingStream = 3;
+constexpr std::uint64_t kOptimizerStream = 4;
+constexpr std::uint64_t kEvaluationPlantStream = 100;
+constexpr std::uint64_t kTuningPlantStream = 200;
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+void say(const Progress& progress, const std::string& line) {
+  if (progress) progress(line);
+}
+
+std::string fixed(double value, int decimals) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
+  return buffer;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw OutputError(path + ": cannot read back");
+  std::string bytes(static_cast<std::size_t>(in.tellg()), '\0');
+  in.seekg(0);
+  if (!in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()))) {
+    throw OutputError(path + ": cannot read back");
+  }
+  return bytes;
+}
+
+void write_stream(const std::string& path, const std::vector<ddcnet::StreamRow>& rows) {
+  ddcnet::StreamCsvWriter writer(path);
+  for (const ddcnet::StreamRow& row : rows) writer.append(row);
+}
+
+/// The 50 Hz samples behind the metrics and plots.
+void write_frames(const std::string& path, const Episode& episode) {
+  std::string text = "time_s,speed_kmh,joint_encoder_deg,command_deg\n";
+  for (std::size_t i = 0; i < episode.frame_time_s.size(); ++i) {
+    text += format_number(episode.frame_time_s[i]) + "," + format_number(episode.frame_speed_kmh[i]) +
+            "," + format_number(episode.frame_ankle_deg[i]) + "," +
+            format_number(episode.frame_command_deg[i]) + "\n";
+  }
+  write_file_atomically(path, text);
+}
+
+std::string describe_metrics(const RunMetrics& m, const std::vector<double>& bands) {
+  std::string line;
+  for (std::size_t b = 0; b < bands.size(); ++b) {
+    line += " T_conv(" + std::to_string(std::lround(bands[b] * 100.0)) + "%) " +
+            (m.t_conv_s[b] ? fixed(*m.t_conv_s[b], 2) + " s" : std::string("never"));
+  }
+  line += ", overshoot " + fixed(m.overshoot_pct, 1) + " %, command TV " +
+          fixed(m.command_tv_deg, 1) + " deg";
+  return line;
+}
+
+ddcnet::NetworkShape network_shape(const ExperimentConfig& config) {
+  ddcnet::NetworkShape shape;  // command_dim 1, output_dim 1: the paper's pedal task
+  shape.horizon = config.horizon;
+  shape.hidden = config.hidden;
+  shape.state_layout.past_commands = config.past_commands;
+  shape.state_layout.past_speeds = config.past_speeds;
+  shape.state_dim = shape.state_layout.state_dim();
+  shape.output_mode = config.delta_output ? ddcnet::OutputMode::kDelta : ddcnet::OutputMode::kAbsolute;
+  return shape;
+}
+
+}  // namespace
+
+std::uint64_t Seeds::derive(std::uint64_t stream) const {
+  return splitmix64(master_ ^ splitmix64(stream));
+}
+std::uint64_t Seeds::exploration_plant() const { return derive(kExplorationPlantStream); }
+std::uint64_t Seeds::explorer() const { return derive(kExplorerStream); }
+std::uint64_t Seeds::training() const { return derive(kTrainingStream); }
+std::uint64_t Seeds::optimizer() const { return derive(kOptimizerStream); }
+std::uint64_t Seeds::evaluation_plant(std::size_t index) const {
+  return derive(kEvaluationPlantStream + index);
+}
+std::uint64_t Seeds::tuning_plant(std::size_t index) const {
+  return derive(kTuningPlantStream + index);
+}
+
+std::string run_name(std::string_view controller, double target_kmh) {
+  return std::string(controller) + "_" + format_number(target_kmh) + "kmh";
+}
+
+RunMetrics compute_metrics(const Episode& episode, std::string controller, double target_kmh,
+                           const std::vector<double>& bands) {
+  RunMetrics m;
+  m.controller = std::move(controller);
+  m.target_kmh = target_kmh;
+  const std::span<const double> t(episode.frame_time_s);
+  const std::span<const double> v(episode.frame_speed_kmh);
+  for (double band : bands) m.t_conv_s.push_back(control::t_conv(t, v, target_kmh, band));
+  m.overshoot_pct = control::overshoot_pct(v, target_kmh);
+  const double widest = *std::max_element(bands.begin(), bands.end());
+  m.rms_kmh = control::rms_after_convergence_kmh(t, v, target_kmh, widest);
+  const std::vector<double> commands = episode.commands_deg();
+  m.command_tv_deg = control::total_variation(commands);
+  return m;
+}
+
+plant::Plant make_plant(const ExperimentSetup& setup, std::uint64_t seed) {
+  return plant::Plant(setup.plant, seed);
+}
+
+EpisodeSpec make_spec(const ExperimentSetup& setup, double duration_s, double target_kmh) {
+  EpisodeSpec spec;
+  spec.duration_s = duration_s;
+  spec.control_period_s = setup.controller.control_period_s();
+  spec.target_kmh = target_kmh;
+  spec.plant_dt_s = setup.plant.sim.dt;
+  return spec;
+}
+
+muscle::MuscleCommandMapper ExperimentSetup::mapper() const {
+  return muscle::MuscleCommandMapper(
+      table, std::vector<double>(plant.muscles.pretension.begin(), plant.muscles.pretension.end()));
+}
+
+ExperimentResult run_experiment(const ExperimentSetup& setup, const std::string& out_dir,
+                                const Progress& progress) {
+  const ExperimentConfig& config = setup.experiment;
+  const Seeds seeds(config.seed);
+  const std::string dir = out_dir.empty() || out_dir.back() == '/' ? out_dir : out_dir + "/";
+  const muscle::MuscleCommandMapper mapper = setup.mapper();
+  Episode exploration;
+
+  // 1. Random exploration: the only robot time DDC needs.
+  {
+    control::RandomExplorerParams params = setup.controller.random;
+    params.seed = seeds.explorer();
+    control::RandomExplorer explorer(params);
+    plant::Plant plant = make_plant(setup, seeds.exploration_plant());
+    exploration = run_episode(
+        plant, explorer, mapper,
+        make_spec(setup, config.exploration_duration_s, config.exploration_target_kmh));
+    write_stream(dir + "exploration.csv", exploration.rows);
+    write_frames(dir + "exploration_frames.csv", exploration);
+    const auto [lo, hi] = std::minmax_element(exploration.frame_speed_kmh.begin(),
+                                              exploration.frame_speed_kmh.end());
+    say(progress, "exploration: " + fixed(config.exploration_duration_s, 1) + " s, " +
+                      std::to_string(exploration.rows.size()) + " samples, v_target " +
+                      fixed(config.exploration_target_kmh, 1) + " km/h, speed " + fixed(*lo, 2) +
+                      " .. " + fixed(*hi, 2) + " km/h -> " + dir + "exploration.csv");
+  }
+
+  // 2. Training on the recorded CSV, as the offline trainer would read it.
+  ddcnet::TrainResult training = [&] {
+    const std::string csv_path = dir + "exploration.csv";
+    const std::vector<ddcnet::StreamRow> stream =
+        ddcnet::read_stream_csv(csv_path, static_cast<std::size_t>(config.horizon) + 1);
+    const ddcnet::NetworkShape shape = network_shape(config);
+    ddcnet::TrainOptions options;
+    options.seed = seeds.training();
+    options.epochs = config.training_epochs;
+    char id[32];
+    std::snprintf(id, sizeof id, "%016llx",
+                  static_cast<unsigned long long>(ddcnet::fnv1a64(read_file(csv_path))));
+    options.dataset_id = "exploration.csv:" + std::string(id);
+    const int every = config.progress_every_epochs;
+    const int epochs = config.training_epochs;
+    double best_loss = 0;
+    int best_epoch = 0;
+    const auto on_epoch = [&](const ddcnet::EpochReport& report) {
+      if (report.best) {
+        best_loss = report.test_loss;
+        best_epoch = report.epoch;
+      }
+      if (report.epoch % every == 0 || report.epoch == epochs) {
+        say(progress, "training: epoch " + std::to_string(report.epoch) + "/" +
+                          std::to_string(epochs) + " train " + fixed(report.train_loss, 4) +
+                          " test " + fixed(report.test_loss, 4) + " (best " + fixed(best_loss, 4) +
+                          " at " + std::to_string(best_epoch) + ")");
+      }
+    };
+    ddcnet::TrainResult trained = ddcnet::train(stream, shape, options, on_epoch);
+    ddcnet::save_model(trained.model, dir + "model.ddcnet");
+    say(progress, "training: kept epoch " + std::to_string(trained.best_epoch) + ", test loss " +
+                      fixed(trained.best_test_loss, 4) + " on " +
+                      std::to_string(trained.train_windows) + " train / " +
+                      std::to_string(trained.test_windows) + " test windows -> " + dir +
+                      "model.ddcnet");
+    return trained;
+  }();
+
+  // 3. Evaluation: every controller at every target, each from rest on a fresh plant.
+  ExperimentResult result{std::move(exploration), std::move(training), {}, {}};
+  result.table.band_fractions = config.bands;
+  controller::DdcParams ddc_params = setup.controller.ddc;
+  ddc_params.optimizer.seed = seeds.optimizer();
+  control::Pid1 pid1(setup.controller.pid1);
+  control::Pid2 pid2(setup.controller.pid2);
+  controller::DdcController ddc(result.training.model, ddc_params);
+  control::Controller* const controllers[] = {&pid1, &pid2, &ddc};
+  for (std::size_t ti = 0; ti < config.targets_kmh.size(); ++ti) {
+    const double target = config.targets_kmh[ti];
+    for (control::Controller* controller : controllers) {
+      plant::Plant plant = make_plant(setup, seeds.evaluation_plant(ti));
+      RunRecord run;
+      run.name = run_name(controller->name(), target);
+      // What DDC optimized at each tick: its predictions s_{t+1}, s_{t+N}, offset and loss.
+      std::string solutions = "time_s,predicted_next_kmh,predicted_last_kmh,offset_kmh,loss\n";
+      const TickObserver log_solution = [&](const ddcnet::StreamRow& row) {
+        const controller::DdcController::Solution& s = ddc.last_solution();
+        solutions += format_number(row.time_s) + "," + format_number(s.predicted_kmh.front()) +
+                     "," + format_number(s.predicted_kmh.back()) + "," +
+                     format_number(s.offset_kmh) + "," + format_number(s.loss) + "\n";
+      };
+      const bool is_ddc = controller == &ddc;
+      run.episode = run_episode(plant, *controller, mapper,
+                                make_spec(setup, config.run_duration_s, target),
+                                is_ddc ? log_solution : TickObserver{});
+      if (is_ddc) write_file_atomically(dir + run.name + "_solutions.csv", solutions);
+      run.metrics = compute_metrics(run.episode, std::string(controller->name()), target,
+                                    config.bands);
+      write_stream(dir + run.name + ".csv", run.episode.rows);
+      write_frames(dir + run.name + "_frames.csv", run.episode);
+      say(progress, "run " + run.name + ":" + describe_metrics(run.metrics, config.bands));
+      result.table.runs.push_back(run.metrics);
+      result.runs.push_back(std::move(run));
+    }
+  }
+
+  write_file_atomically(dir + "results.json", results_json(result.table));
+  write_file_atomically(dir + "results.csv", results_csv(result.table));
+  say(progress, "results: " + dir + "results.json, " + dir + "results.csv");
+  return result;
+}
+
+}  // namespace ddc::experiment
