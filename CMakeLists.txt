@@ -73,6 +73,9 @@ set(DDC_COMPONENTS
   muscle_actuator_adapter
   vehicle_can_adapter
   controller
+  plant_sim
+  dataset_recorder
+  trainer
 )
 set(DDC_TOOLS
   ddcctl
@@ -103,6 +106,10 @@ if(DDC_BUILD_TESTS)
   endforeach()
   add_subdirectory(test/integration)
   add_subdirectory(test/integration/adapters)
+  add_subdirectory(test/integration/plant_sim)
+  add_subdirectory(test/integration/recorder_trainer)
+  add_subdirectory(test/integration/controller)
+  add_subdirectory(test/integration/stack)
   add_subdirectory(test/e2e)
 endif()
 
