@@ -12,6 +12,19 @@ ddc_experiment:
       # the evaluation targets (5, 10): the undulation then spans both, instead of centring
       # the data on one of them. Chosen before any DDC result was seen; not tuned on results.
       target_kmh: 7.5
+      # Beyond the paper (issue 7), off so the faithful method stays measurable:
+      # random = the paper's rule around target_kmh; scheduled = the same rule following a
+      # seeded schedule of target levels, each followed by a rest at 0 so episodes start from
+      # rest, within the same duration_s budget (control::ScheduledExplorer).
+      mode: random
+      schedule:
+        levels_kmh: [0.0, 2.0, 5.0, 10.0, 15.0]  # km/h; standstill, creep, the two targets, above them
+        dwell_min_s: 4.0       # s; dwell of a level, uniform in [min, max] ...
+        dwell_max_s: 6.0       # s
+        dwell_per_kmh_s: 0.4   # s per km/h; ... plus this: the rule drifts 2.5 deg/s, high levels take longer
+        rest_s: 2.0            # s; target 0 after each level, so the next episode starts near rest
+        release_at_rest: true  # foot back to random.initial_deg at each rest (coast down instead of a slow drift)
+        level_start_deg_per_kmh: 1.5  # deg per km/h above random.initial_deg where a level's exploration starts (below the ~2 that holds it)
 
     run:
       duration_s: 40.0         # s; each evaluation run, from rest with the foot on the pedal

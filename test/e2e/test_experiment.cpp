@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -298,6 +299,41 @@ TEST(Experiment, SetOverridesThePlant) {
   ASSERT_EQ(run(common + " --set coms.inertia=1.8 --out " + (dir / "b").string(), dir).status, 0);
   EXPECT_NE(slurp((dir / "a" / "pid1_5kmh.csv").string()),
             slurp((dir / "b" / "pid1_5kmh.csv").string()));
+}
+
+TEST(Experiment, ScheduledExplorationFollowsTheScheduleAndStoresItsCoverage) {
+  const Scratch scratch("scheduled");
+  const fs::path& dir = scratch.path();
+  std::string config = slurp(DDC_CONFIG_DIR "/experiment.yaml");
+  const std::string paper_mode = "      mode: random\n";
+  ASSERT_NE(config.find(paper_mode), std::string::npos) << "the shipped default is the paper's rule";
+  config.replace(config.find(paper_mode), paper_mode.size(), "      mode: scheduled\n");
+  const std::string config_path = (dir / "experiment.yaml").string();
+  std::ofstream(config_path) << config;
+  const std::string common = "run --no-plots --epochs 1 --seed 3";
+  const Outcome o = run(common + " --config " + config_path + " --out " + (dir / "s").string(), dir);
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_NE(o.err.find("scheduled targets"), std::string::npos) << o.err;
+  // The stream records the schedule's targets: standstill and several levels, not one target.
+  const auto rows = ddc::ddcnet::read_stream_csv((dir / "s" / "exploration.csv").string());
+  ASSERT_EQ(rows.size(), kExplorationRows);
+  std::set<double> targets;
+  for (const auto& row : rows) targets.insert(row.target_kmh);
+  EXPECT_TRUE(targets.count(0.0)) << "the schedule rests at 0";
+  EXPECT_GE(targets.size(), 3u);
+  // Coverage is stored beside the dataset, with every window counted once.
+  const YAML::Node coverage = YAML::LoadFile((dir / "s" / "exploration_coverage.yaml").string());
+  EXPECT_EQ(coverage["exploration_mode"].as<std::string>(), "scheduled");
+  EXPECT_EQ(coverage["rows"].as<long>(), static_cast<long>(kExplorationRows));
+  long windows = coverage["window_speed_kmh"]["below"].as<long>() + coverage["window_speed_kmh"]["above"].as<long>();
+  for (const auto& c : coverage["window_speed_kmh"]["counts"]) windows += c.as<long>();
+  EXPECT_EQ(windows, coverage["windows"].as<long>());
+  // The paper's rule is still the default and writes its own coverage.
+  const Outcome paper = run(common + " --out " + (dir / "p").string(), dir);
+  ASSERT_EQ(paper.status, 0) << paper.err;
+  EXPECT_EQ(YAML::LoadFile((dir / "p" / "exploration_coverage.yaml").string())["exploration_mode"].as<std::string>(),
+            "random");
+  EXPECT_NE(slurp((dir / "s" / "exploration.csv").string()), slurp((dir / "p" / "exploration.csv").string()));
 }
 
 TEST(MakeTable, OutputLoadsAndMatchesTheNominalGeometry) {

@@ -69,6 +69,40 @@ ExperimentConfig declare_experiment_config(core::ParameterStore& store) {
                                   3600.0, "Random exploration length [s]");
   c.exploration_target_kmh = real(store, "exploration.target_kmh", c.exploration_target_kmh, 0.0,
                                   60.0, "v_target of the Random exploration rule [km/h]");
+  {
+    core::ParameterDescriptor d = describe("exploration.mode", core::ParameterType::String,
+                                           "random (the paper) or scheduled (beyond the paper)");
+    d.additional_constraints = "one of random, scheduled";
+    store.declare(std::move(d), c.exploration_mode);
+    c.exploration_mode = store.get_as<std::string>("exploration.mode");
+    if (c.exploration_mode != "random" && c.exploration_mode != "scheduled") {
+      throw core::ParameterError("exploration.mode = '" + c.exploration_mode +
+                                 "': must be random or scheduled");
+    }
+  }
+  control::TargetScheduleParams& schedule = c.exploration_schedule;
+  schedule.levels_kmh = reals(store, "exploration.schedule.levels_kmh", schedule.levels_kmh, 0.0,
+                              60.0, "scheduled exploration: target levels [km/h], 0 = standstill");
+  schedule.dwell_min_s = real(store, "exploration.schedule.dwell_min_s", schedule.dwell_min_s, 0.2,
+                              600.0, "scheduled exploration: shortest dwell of a level [s]");
+  schedule.dwell_max_s = real(store, "exploration.schedule.dwell_max_s", schedule.dwell_max_s, 0.2,
+                              600.0, "scheduled exploration: longest dwell of a level [s]");
+  schedule.dwell_per_kmh_s =
+      real(store, "exploration.schedule.dwell_per_kmh_s", schedule.dwell_per_kmh_s, 0.0, 60.0,
+           "scheduled exploration: extra dwell per km/h of the level [s]");
+  schedule.rest_s = real(store, "exploration.schedule.rest_s", schedule.rest_s, 0.0, 600.0,
+                         "scheduled exploration: target-0 segment after each level [s]");
+  {
+    core::ParameterDescriptor d =
+        describe("exploration.schedule.release_at_rest", core::ParameterType::Bool,
+                 "scheduled exploration: command back to random.initial_deg at each rest");
+    store.declare(std::move(d), c.exploration_release_at_rest);
+    c.exploration_release_at_rest = store.get_as<bool>("exploration.schedule.release_at_rest");
+  }
+  c.exploration_level_start_deg_per_kmh =
+      real(store, "exploration.schedule.level_start_deg_per_kmh",
+           c.exploration_level_start_deg_per_kmh, 0.0, 10.0,
+           "scheduled exploration: command restart at a level, per km/h above initial [deg]");
   c.run_duration_s = real(store, "run.duration_s", c.run_duration_s, 1.0, 3600.0,
                           "length of each evaluation run [s]");
   c.targets_kmh = reals(store, "run.targets_kmh", c.targets_kmh, 0.1, 60.0,

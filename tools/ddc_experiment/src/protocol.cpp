@@ -9,7 +9,9 @@
 #include "ddc/control/metrics.hpp"
 #include "ddc/control/pid1.hpp"
 #include "ddc/control/pid2.hpp"
+#include "ddc/control/coverage.hpp"
 #include "ddc/control/random_explorer.hpp"
+#include "ddc/control/scheduled_explorer.hpp"
 #include "ddc/controller/ddc_controller.hpp"
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/stream.hpp"
@@ -24,6 +26,7 @@ constexpr std::uint64_t kExplorationPlantStream = 1;
 constexpr std::uint64_t kExplorerStream = 2;
 constexpr std::uint64_t kTrainingStream = 3;
 constexpr std::uint64_t kOptimizerStream = 4;
+constexpr std::uint64_t kScheduleStream = 5;
 constexpr std::uint64_t kEvaluationPlantStream = 100;
 constexpr std::uint64_t kTuningPlantStream = 200;
 
@@ -102,6 +105,7 @@ std::uint64_t Seeds::exploration_plant() const { return derive(kExplorationPlant
 std::uint64_t Seeds::explorer() const { return derive(kExplorerStream); }
 std::uint64_t Seeds::training() const { return derive(kTrainingStream); }
 std::uint64_t Seeds::optimizer() const { return derive(kOptimizerStream); }
+std::uint64_t Seeds::schedule() const { return derive(kScheduleStream); }
 std::uint64_t Seeds::evaluation_plant(std::size_t index) const {
   return derive(kEvaluationPlantStream + index);
 }
@@ -159,19 +163,59 @@ ExperimentResult run_experiment(const ExperimentSetup& setup, const std::string&
   {
     control::RandomExplorerParams params = setup.controller.random;
     params.seed = seeds.explorer();
-    control::RandomExplorer explorer(params);
     plant::Plant plant = make_plant(setup, seeds.exploration_plant());
-    exploration = run_episode(
-        plant, explorer, mapper,
-        make_spec(setup, config.exploration_duration_s, config.exploration_target_kmh));
+    const EpisodeSpec spec =
+        make_spec(setup, config.exploration_duration_s, config.exploration_target_kmh);
+    std::string what;
+    if (config.exploration_mode == "scheduled") {
+      control::ScheduledExplorerParams scheduled;
+      scheduled.random = params;
+      scheduled.schedule = config.exploration_schedule;
+      scheduled.schedule.budget_s = config.exploration_duration_s;
+      scheduled.schedule.seed = seeds.schedule();
+      scheduled.release_at_rest = config.exploration_release_at_rest;
+      scheduled.level_start_deg_per_kmh = config.exploration_level_start_deg_per_kmh;
+      control::ScheduledExplorer explorer(scheduled);
+      exploration = run_episode(plant, explorer, mapper, spec);
+      // The stream records the target each tick followed: the schedule's, not spec.target_kmh.
+      const double t0 = exploration.rows.empty() ? 0.0 : exploration.rows.front().time_s;
+      for (ddcnet::StreamRow& row : exploration.rows) row.target_kmh = explorer.target_at(row.time_s - t0);
+      what = "scheduled targets (" + std::to_string(explorer.schedule().size()) + " segments)";
+    } else {
+      control::RandomExplorer explorer(params);
+      exploration = run_episode(plant, explorer, mapper, spec);
+      what = "v_target " + fixed(config.exploration_target_kmh, 1) + " km/h";
+    }
     write_stream(dir + "exploration.csv", exploration.rows);
     write_frames(dir + "exploration_frames.csv", exploration);
     const auto [lo, hi] = std::minmax_element(exploration.frame_speed_kmh.begin(),
                                               exploration.frame_speed_kmh.end());
     say(progress, "exploration: " + fixed(config.exploration_duration_s, 1) + " s, " +
-                      std::to_string(exploration.rows.size()) + " samples, v_target " +
-                      fixed(config.exploration_target_kmh, 1) + " km/h, speed " + fixed(*lo, 2) +
-                      " .. " + fixed(*hi, 2) + " km/h -> " + dir + "exploration.csv");
+                      std::to_string(exploration.rows.size()) + " samples, " + what + ", speed " +
+                      fixed(*lo, 2) + " .. " + fixed(*hi, 2) + " km/h -> " + dir +
+                      "exploration.csv");
+
+    // What the data covers (beyond the paper, issue 7): printed and stored beside the dataset.
+    std::vector<double> speeds, commands;
+    for (const ddcnet::StreamRow& row : exploration.rows) {
+      speeds.push_back(row.velocity_kmh);
+      commands.push_back(row.command_deg);
+    }
+    control::CoverageParams coverage_params;
+    coverage_params.horizon = config.horizon;
+    coverage_params.history_ticks = std::max(config.past_commands, config.past_speeds);
+    const control::Coverage coverage = control::coverage(speeds, commands, coverage_params);
+    write_file_atomically(dir + "exploration_coverage.yaml",
+                          "exploration_mode: " + config.exploration_mode + "\n" + coverage.to_yaml());
+    std::ostringstream line;
+    const control::Histogram& w = coverage.window_speed_kmh;
+    line << "exploration coverage: " << coverage.windows << " windows by speed band [km/h]";
+    for (std::size_t i = 0; i < w.counts.size(); ++i) {
+      line << ' ' << format_number(w.edges[i]) << '-' << format_number(w.edges[i + 1]) << ':'
+           << w.counts[i];
+    }
+    line << " above:" << w.above << " -> " << dir << "exploration_coverage.yaml";
+    say(progress, line.str());
   }
 
   // 2. Training on the recorded CSV, as the offline trainer would read it.

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "ddc/control/scheduled_explorer.hpp"
 #include "ddc/core/parameters.hpp"
 
 namespace ddc::experiment {
@@ -25,7 +26,16 @@ struct OscillationRule {
 struct ExperimentConfig {
   std::uint64_t seed = 1;                        ///< master seed; every other seed derives from it
   double exploration_duration_s = 60.0;          ///< Random exploration length [s] (300 samples at 5 Hz)
-  double exploration_target_kmh = 7.5;           ///< v_target of the Random rule [km/h]
+  double exploration_target_kmh = 7.5;           ///< v_target of the Random rule [km/h] (mode "random")
+  /// Beyond the paper: "random" = the paper's rule around exploration_target_kmh; "scheduled"
+  /// = the same rule driven by a target schedule that visits standstill, low and high speeds
+  /// and starts episodes from rest (control::ScheduledExplorer), within the same budget.
+  std::string exploration_mode = "random";
+  /// The schedule of mode "scheduled" (budget_s = exploration_duration_s; seed and the Random
+  /// rule's params are filled in by the protocol). release_at_rest and level_start below.
+  control::TargetScheduleParams exploration_schedule;
+  bool exploration_release_at_rest = true;       ///< see ScheduledExplorerParams
+  double exploration_level_start_deg_per_kmh = 1.5;  ///< see ScheduledExplorerParams
   double run_duration_s = 40.0;                  ///< each evaluation run [s]
   std::vector<double> targets_kmh = {5.0, 10.0}; ///< evaluation targets [km/h]
   std::vector<double> bands = {0.2, 0.1};        ///< T_conv bands, fractions of the target
