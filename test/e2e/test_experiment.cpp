@@ -336,6 +336,71 @@ TEST(Experiment, ScheduledExplorationFollowsTheScheduleAndStoresItsCoverage) {
   EXPECT_NE(slurp((dir / "s" / "exploration.csv").string()), slurp((dir / "p" / "exploration.csv").string()));
 }
 
+TEST(Family, RunsEveryPlantSeedAndConfigWithRowsThatMatchASingleRun) {
+  const Scratch scratch("family");
+  const fs::path& dir = scratch.path();
+  // A small protocol so the test is quick: 2 epochs, a 2-point grid and no refinement.
+  std::string config = slurp(DDC_CONFIG_DIR "/experiment.yaml");
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"epochs: 100", "epochs: 2"}, {"grid_points: 5", "grid_points: 2"}, {"refine_rounds: 4", "refine_rounds: 0"}}) {
+    ASSERT_NE(config.find(from), std::string::npos) << from;
+    config.replace(config.find(from), from.size(), to);
+  }
+  const std::string experiment = (dir / "experiment.yaml").string();
+  std::ofstream(experiment) << config;
+  const std::string family = (dir / "family.yaml").string();
+  std::ofstream(family) << "plants:\n  nominal: " DDC_CONFIG_DIR "/plant.yaml\n  heavy: " DDC_CONFIG_DIR
+                           "/plants/heavy.yaml\nseeds: [2]\ntable: " DDC_CONFIG_DIR
+                           "/joint_muscle_table.yaml\ncontroller: " DDC_CONFIG_DIR "/controller.yaml\nexperiment: "
+                        << experiment << "\nddc_configs:\n  paper:\n    experiment: " << experiment
+                        << "\n    controller: " DDC_CONFIG_DIR "/controller.yaml\n";
+  const Outcome o = run("family --family " + family + " --out " + (dir / "f").string(), dir);
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_NE(o.out.find("| heavy | pid1_retuned |"), std::string::npos) << o.out;
+  EXPECT_NE(o.err.find("tune-pid"), std::string::npos) << o.err;
+
+  const YAML::Node runs = YAML::LoadFile((dir / "f" / "results.json").string())["runs"];
+  // 2 plants x 1 seed x (4 PID configs + 1 DDC config) x 2 targets.
+  ASSERT_EQ(runs.size(), 2u * 5u * kTargets.size());
+  std::set<std::string> configs;
+  for (const auto& r : runs) {
+    configs.insert(r["config"].as<std::string>());
+    EXPECT_EQ(r["seed"].as<int>(), 2);
+  }
+  EXPECT_EQ(configs, (std::set<std::string>{"pid1_nominal", "pid2_nominal", "pid1_retuned", "pid2_retuned", "ddc_paper"}));
+
+  // The nominal rows are exactly what `run` reports for the same plant, seed and protocol.
+  const Outcome single = run("run --no-plots --seed 2 --config " + experiment + " --out " + (dir / "r").string(), dir);
+  ASSERT_EQ(single.status, 0) << single.err;
+  const YAML::Node reference = YAML::LoadFile((dir / "r" / "results.json").string())["runs"];
+  std::size_t compared = 0;
+  for (const auto& r : runs) {
+    if (r["plant"].as<std::string>() != "nominal") continue;
+    const std::string cfg = r["config"].as<std::string>();
+    const std::string controller = cfg == "ddc_paper" ? "ddc" : cfg.substr(0, 4);
+    if (cfg.ends_with("_retuned")) continue;
+    for (const auto& ref : reference) {
+      if (ref["controller"].as<std::string>() == controller && ref["target_kmh"].as<double>() == r["target_kmh"].as<double>()) {
+        EXPECT_EQ(YAML::Dump(ref["t_conv_20_s"]), YAML::Dump(r["t_conv_20_s"])) << cfg;
+        EXPECT_EQ(ref["command_tv_deg"].as<double>(), r["command_tv_deg"].as<double>()) << cfg;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 3u * kTargets.size());
+}
+
+TEST(Family, BadFamilyFileNamesTheFileAndEntry) {
+  const Scratch scratch("family_bad");
+  const fs::path& dir = scratch.path();
+  const std::string family = (dir / "family.yaml").string();
+  std::ofstream(family) << "plants: {}\nseeds: [1]\n";
+  const Outcome o = run("family --family " + family + " --out " + (dir / "f").string(), dir);
+  EXPECT_NE(o.status, 0);
+  EXPECT_NE(o.err.find(family), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("plants"), std::string::npos) << o.err;
+}
+
 TEST(MakeTable, OutputLoadsAndMatchesTheNominalGeometry) {
   const Scratch scratch("make_table");
   const fs::path& dir = scratch.path();

@@ -7,6 +7,7 @@ add_library(experiment_core
   src/cli.cpp
   src/episode.cpp
   src/experiment_config.cpp
+  src/family.cpp
   src/plant_setup.cpp
   src/plots.cpp
   src/protocol.cpp

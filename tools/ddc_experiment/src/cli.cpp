@@ -1,10 +1,12 @@
 #include "ddc/experiment/cli.hpp"
 
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 
 #include "ddc/experiment/atomic_file.hpp"
+#include "ddc/experiment/family.hpp"
 #include "ddc/experiment/plant_setup.hpp"
 #include "ddc/experiment/plots.hpp"
 #include "ddc/experiment/tune_pid.hpp"
@@ -77,6 +79,19 @@ int tune(const CliOptions& options, std::ostream& out, std::ostream& err) {
   return 0;
 }
 
+int family(const CliOptions& options, std::ostream& out, std::ostream& err) {
+  const FamilySpec spec = load_family_spec(options.family_path);
+  const auto start = std::chrono::steady_clock::now();
+  const FamilyResult result = run_family(spec, options.out, [&err](const std::string& line) {
+    err << "ddc_experiment: " << line << std::endl;
+  });
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out << family_table(result, load_experiment_config(spec.experiment_path).targets_kmh);
+  out << "results: " << options.out << "/results.json, " << options.out << "/family_table.md ("
+      << result.rows.size() << " runs, " << fixed(wall_s, 1) << " s wall time)\n";
+  return 0;
+}
+
 int run(const CliOptions& options, std::ostream& out, std::ostream& err) {
   const ExperimentSetup setup = load_setup(options);
   std::filesystem::create_directories(options.out);
@@ -103,10 +118,11 @@ int run(const CliOptions& options, std::ostream& out, std::ostream& err) {
 }  // namespace
 
 std::string usage() {
-  return "usage: ddc_experiment [run|make-table|tune-pid] [options]\n"
+  return "usage: ddc_experiment [run|make-table|tune-pid|family] [options]\n"
          "  run         exploration -> training -> PID1/PID2/DDC at every target (default)\n"
          "  make-table  write the joint-to-muscle table from the plant's nominal geometry\n"
          "  tune-pid    grid + coordinate search of PID1 and PID2 gains on the plant\n"
+         "  family      every plant x seed x configuration of a family file (--family)\n"
          "options:\n"
          "  --plant FILE       plant file, plain or variant (base: + set:)\n"
          "  --set KEY=VALUE    plant override, repeatable (e.g. --set coms.delay=0.6)\n"
@@ -116,6 +132,7 @@ std::string usage() {
          "  --config FILE      experiment protocol (experiment.yaml)\n"
          "  --controller FILE  controller parameters (controller.yaml)\n"
          "  --table FILE       joint-to-muscle table\n"
+         "  --family FILE      family file (family; config/family.yaml)\n"
          "  --no-plots         skip gnuplot\n";
 }
 
@@ -130,8 +147,10 @@ CliOptions parse_cli(const std::vector<std::string>& args, const std::string& co
       o.mode = Mode::kMakeTable;
     } else if (mode == "tune-pid") {
       o.mode = Mode::kTunePid;
+    } else if (mode == "family") {
+      o.mode = Mode::kFamily;
     } else {
-      throw UsageError("unknown mode '" + mode + "' (run, make-table, tune-pid)");
+      throw UsageError("unknown mode '" + mode + "' (run, make-table, tune-pid, family)");
     }
   }
   const std::string dir = config_dir.empty() ? std::string("config") : config_dir;
@@ -139,6 +158,7 @@ CliOptions parse_cli(const std::vector<std::string>& args, const std::string& co
   o.config_path = dir + "/experiment.yaml";
   o.controller_path = dir + "/controller.yaml";
   o.table_path = dir + "/joint_muscle_table.yaml";
+  o.family_path = dir + "/family.yaml";
   o.out = o.mode == Mode::kMakeTable ? o.table_path : std::string("experiment_out");
 
   for (; i < args.size(); ++i) {
@@ -166,6 +186,8 @@ CliOptions parse_cli(const std::vector<std::string>& args, const std::string& co
       o.controller_path = value;
     } else if (option == "--table") {
       o.table_path = value;
+    } else if (option == "--family") {
+      o.family_path = value;
     } else {
       throw UsageError("unknown option '" + option + "'");
     }
@@ -190,6 +212,8 @@ int run_cli(const CliOptions& options, std::ostream& out, std::ostream& err) {
       return make_table(options, out);
     case Mode::kTunePid:
       return tune(options, out, err);
+    case Mode::kFamily:
+      return family(options, out, err);
     case Mode::kRun:
       break;
   }

@@ -18,7 +18,7 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class Mode { kRun, kMakeTable, kTunePid };
+enum class Mode { kRun, kMakeTable, kTunePid, kFamily };
 
 struct CliOptions {
   Mode mode = Mode::kRun;
@@ -31,6 +31,7 @@ struct CliOptions {
   std::string controller_path;  ///< --controller FILE (controller.yaml)
   std::string table_path;       ///< --table FILE (joint_muscle_table.yaml)
   bool plots = true;            ///< --no-plots turns gnuplot off
+  std::string family_path;      ///< --family FILE (family mode; config/family.yaml)
 };
 
 /// Parses argv (argv[0] skipped). Paths default to files in @p config_dir; --out defaults to
