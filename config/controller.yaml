@@ -1,9 +1,22 @@
 # Parameters of the controller (ROS 2 parameter-file format, node `controller`): the single
 # source of gains for ddc_experiment and the controller node. Declared, with types, ranges
-# and descriptions, in components/controller (declare_controller_params); unknown keys are
-# rejected.
+# and descriptions, in components/controller (declare_controller_params and, for the node-only
+# keys at the top, declare_controller_node_parameters); unknown keys are rejected.
 controller:
   ros__parameters:
+    # --- the controller node only (ddc_experiment checks but ignores these) ---
+    mode: idle                 # idle | random | pid1 | pid2 | ddc; switchable at run time (ddc needs a model)
+    target_kmh: 0.0            # km/h; constant target until controller/target sends a profile (0: a cold start asks for nothing)
+    target_max_kmh: 20.0       # km/h; highest target accepted: twice the experiment's 10 km/h, far below the 60 km/h governor
+    model_file: ""             # DDC-Net model to load at configure; "" = wait for trainer/model
+    joint_name: ankle_pitch    # the joint of musashi/joint_command and musashi/joint_state (muscle adapter's name)
+    stale_timeout_s: 0.3       # s; no vehicle/state for 0.3 s (15 missed 50 Hz samples) is a fault: release
+    joint_state_timeout_s: 0.3 # s; no joint_state for 0.3 s (30 missed 100 Hz samples) is a fault: release
+    release_rate_dps: 200.0    # deg/s; release ramp towards u_min_deg: from u_max 50 deg it takes 0.25 s
+    safety_rate_hz: 50.0       # Hz; staleness check and ramp update every 20 ms, so detection never waits for a 5 Hz tick
+    arm_on_activate: false     # true only for simulations/tests: a cold-started controller waits for controller/rearm
+
+    # --- shared with ddc_experiment ---
     control_rate_hz: 5.0       # Hz; t_interval = 0.2 s (DESIGN §5)
     u_min_deg: 0.0             # deg; ankle pitch command range of every mode (DESIGN §5)
     u_max_deg: 50.0            # deg

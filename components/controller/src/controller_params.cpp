@@ -3,8 +3,10 @@
 #include <cstdint>
 #include <limits>
 #include <string_view>
+#include <utility>
 #include <vector>
 
+#include "ddc/controller/mode.hpp"
 #include "ddc/core/parameter_file.hpp"
 
 namespace ddc::controller {
@@ -14,9 +16,22 @@ namespace {
 // expressed with a bound far above any sensible gain.
 constexpr double kNoUpperBound = 1e6;
 
-/// Declares a read-only double in [from, to] and returns its value.
-double declare_double(core::ParameterStore& store, std::string name, double default_value,
+/// Where the helpers below read a parameter, and the same store if they are to declare it
+/// first (null: only read, it was declared before, e.g. in a node's constructor). Every helper
+/// returns the parameter's current value.
+struct Target {
+  const core::ParameterStore& store;
+  core::ParameterStore* declaring;
+
+  static Target declare(core::ParameterStore& s) { return {s, &s}; }
+  static Target read(const core::ParameterStore& s) { return {s, nullptr}; }
+};
+
+/// Declares a double in [from, to] and returns its value.
+double declare_double(Target target, std::string name, double default_value,
                       double from, double to, std::string description) {
+  if (target.declaring == nullptr) return target.store.get_as<double>(name);
+  core::ParameterStore& store = *target.declaring;
   core::ParameterDescriptor descriptor;
   descriptor.name = std::move(name);
   descriptor.type = core::ParameterType::Double;
@@ -27,9 +42,11 @@ double declare_double(core::ParameterStore& store, std::string name, double defa
   return store.get_as<double>(key);
 }
 
-std::int64_t declare_integer(core::ParameterStore& store, std::string name,
+std::int64_t declare_integer(Target target, std::string name,
                              std::int64_t default_value, std::int64_t from, std::int64_t to,
                              std::string description) {
+  if (target.declaring == nullptr) return target.store.get_as<std::int64_t>(name);
+  core::ParameterStore& store = *target.declaring;
   core::ParameterDescriptor descriptor;
   descriptor.name = std::move(name);
   descriptor.type = core::ParameterType::Integer;
@@ -40,8 +57,10 @@ std::int64_t declare_integer(core::ParameterStore& store, std::string name,
   return store.get_as<std::int64_t>(key);
 }
 
-bool declare_bool(core::ParameterStore& store, std::string name, bool default_value,
+bool declare_bool(Target target, std::string name, bool default_value,
                   std::string description) {
+  if (target.declaring == nullptr) return target.store.get_as<bool>(name);
+  core::ParameterStore& store = *target.declaring;
   core::ParameterDescriptor descriptor;
   descriptor.name = std::move(name);
   descriptor.type = core::ParameterType::Bool;
@@ -51,7 +70,7 @@ bool declare_bool(core::ParameterStore& store, std::string name, bool default_va
   return store.get_as<bool>(key);
 }
 
-int declare_count(core::ParameterStore& store, std::string name, int default_value,
+int declare_count(Target store, std::string name, int default_value,
                   std::string description) {
   return static_cast<int>(declare_integer(store, std::move(name), default_value, 1, 100000,
                                           std::move(description)));
@@ -59,7 +78,7 @@ int declare_count(core::ParameterStore& store, std::string name, int default_val
 
 /// Seeds are integers in ROS 2 parameter files (int64); negative values are refused rather than
 /// wrapped, so a typo cannot silently become a different seed.
-std::uint64_t declare_seed(core::ParameterStore& store, std::string name, std::uint64_t default_value,
+std::uint64_t declare_seed(Target store, std::string name, std::uint64_t default_value,
                            std::string description) {
   return static_cast<std::uint64_t>(declare_integer(store, std::move(name),
                                                     static_cast<std::int64_t>(default_value), 0,
@@ -67,9 +86,9 @@ std::uint64_t declare_seed(core::ParameterStore& store, std::string name, std::u
                                                     std::move(description)));
 }
 
-}  // namespace
-
-ControllerParams declare_controller_params(core::ParameterStore& store) {
+/// Declares (if asked) and reads every controller parameter; the checks of combinations run
+/// after every parameter is declared, so a bad combination never leaves some undeclared.
+ControllerParams controller_params(Target store) {
   ControllerParams p;
   p.control_rate_hz = declare_double(store, "control_rate_hz", p.control_rate_hz, 0.1, 1000.0,
                                      "control ticks per second [Hz] (t_interval = 1/rate)");
@@ -77,10 +96,6 @@ ControllerParams declare_controller_params(core::ParameterStore& store) {
                                "ankle pitch command lower limit for every mode [deg]");
   p.u_max_deg = declare_double(store, "u_max_deg", p.u_max_deg, -20.0, 55.0,
                                "ankle pitch command upper limit for every mode [deg]");
-  if (!(p.u_min_deg < p.u_max_deg)) {
-    throw control::ControlError("u_min_deg = " + std::to_string(p.u_min_deg) +
-                                ": must be < u_max_deg = " + std::to_string(p.u_max_deg));
-  }
   const double period_s = p.control_period_s();
 
   control::Pid1Params& pid1 = p.pid1;
@@ -99,7 +114,6 @@ ControllerParams declare_controller_params(core::ParameterStore& store) {
   pid1.u_min_deg = p.u_min_deg;
   pid1.u_max_deg = p.u_max_deg;
   pid1.nominal_period_s = period_s;
-  pid1.validate();
 
   control::Pid2Params& pid2 = p.pid2;
   pid2.kp = declare_double(store, "pid2.kp", pid2.kp, 0.0, kNoUpperBound,
@@ -113,7 +127,6 @@ ControllerParams declare_controller_params(core::ParameterStore& store) {
   pid2.u_min_deg = p.u_min_deg;
   pid2.u_max_deg = p.u_max_deg;
   pid2.nominal_period_s = period_s;
-  pid2.validate();
 
   control::RandomExplorerParams& random = p.random;
   random.step_min_deg = declare_double(store, "random.step_min_deg", random.step_min_deg, -50.0,
@@ -125,7 +138,6 @@ ControllerParams declare_controller_params(core::ParameterStore& store) {
   random.seed = declare_seed(store, "random.seed", random.seed, "Random generator seed");
   random.u_min_deg = p.u_min_deg;
   random.u_max_deg = p.u_max_deg;
-  random.validate();
 
   ddcnet::OptimizerParams& ddc = p.ddc.optimizer;
   ddc.n_batch = declare_count(store, "ddc.n_batch", ddc.n_batch,
@@ -143,7 +155,6 @@ ControllerParams declare_controller_params(core::ParameterStore& store) {
   ddc.seed = declare_seed(store, "ddc.seed", ddc.seed, "optimizer noise seed");
   ddc.u_min_deg = p.u_min_deg;
   ddc.u_max_deg = p.u_max_deg;
-  ddc.validate();
 
   p.ddc.offset_correction =
       declare_bool(store, "ddc.offset_correction", p.ddc.offset_correction,
@@ -162,15 +173,107 @@ ControllerParams declare_controller_params(core::ParameterStore& store) {
   offset.max_integral_kmh = declare_double(store, "ddc.offset.max_integral_kmh",
                                            offset.max_integral_kmh, 0.0, 60.0,
                                            "bound of the integral term [km/h]");
-  offset.validate();
   p.ddc.nominal_period_s = period_s;
+
+  if (!(p.u_min_deg < p.u_max_deg)) {
+    throw control::ControlError("u_min_deg = " + std::to_string(p.u_min_deg) +
+                                ": must be < u_max_deg = " + std::to_string(p.u_max_deg));
+  }
+  pid1.validate();
+  pid2.validate();
+  random.validate();
+  ddc.validate();
+  offset.validate();
   return p;
+}
+
+std::string declare_string(Target target, std::string name, std::string default_value,
+                           std::string description, std::string constraints = {}) {
+  if (target.declaring != nullptr) {
+    core::ParameterDescriptor descriptor;
+    descriptor.name = name;
+    descriptor.type = core::ParameterType::String;
+    descriptor.description = std::move(description);
+    descriptor.additional_constraints = std::move(constraints);
+    target.declaring->declare(std::move(descriptor), std::move(default_value));
+  }
+  return target.store.get_as<std::string>(name);
+}
+
+/// Declares (if asked) and reads the node-only parameters.
+ControllerNodeParams node_params(Target store) {
+  ControllerNodeParams p;
+  p.mode = declare_string(store, "mode", p.mode,
+                          "control mode; switchable at run time (ddc needs a model)",
+                          "one of idle, random, pid1, pid2, ddc");
+  p.target_kmh = declare_double(store, "target_kmh", p.target_kmh, 0.0, 60.0,
+                                "constant speed target [km/h]; a new value replaces the profile");
+  p.target_max_kmh = declare_double(store, "target_max_kmh", p.target_max_kmh, 0.0, 60.0,
+                                    "highest speed target accepted from any source [km/h]");
+  p.model_file = declare_string(store, "model_file", p.model_file,
+                                "DDC-Net model loaded at configure; empty = wait for trainer/model");
+  p.joint_name = declare_string(store, "joint_name", p.joint_name,
+                                "joint commanded in musashi/joint_command and read from joint_state");
+  p.safety_rate_hz = declare_double(store, "safety_rate_hz", p.safety_rate_hz, 1.0, 1000.0,
+                                    "staleness checks and release-ramp updates per second [Hz]");
+  SafetyParams& safety = p.safety;
+  safety.stale_timeout_s = declare_double(store, "stale_timeout_s", safety.stale_timeout_s, 0.01, 10.0,
+                                          "no vehicle/state for longer than this is a fault [s]");
+  safety.joint_state_timeout_s =
+      declare_double(store, "joint_state_timeout_s", safety.joint_state_timeout_s, 0.01, 10.0,
+                     "no musashi/joint_state for longer than this is a fault [s]");
+  safety.release_rate_dps = declare_double(store, "release_rate_dps", safety.release_rate_dps, 1.0,
+                                           10000.0, "release ramp speed towards u_min_deg [deg/s]");
+  safety.arm_on_activate = declare_bool(store, "arm_on_activate", safety.arm_on_activate,
+                                        "arm without an operator once data is fresh (simulations)");
+
+  if (!parse_mode(p.mode)) {
+    throw control::ControlError("mode = '" + p.mode + "': must be one of idle, random, pid1, pid2, ddc");
+  }
+  if (p.joint_name.empty()) throw control::ControlError("joint_name = '': must name the joint");
+  if (p.target_kmh > p.target_max_kmh) {
+    throw control::ControlError("target_kmh = " + std::to_string(p.target_kmh) +
+                                ": must be <= target_max_kmh = " + std::to_string(p.target_max_kmh));
+  }
+  safety.validate();
+  return p;
+}
+
+}  // namespace
+
+ControllerParams declare_controller_params(core::ParameterStore& store) {
+  return controller_params(Target::declare(store));
+}
+
+void declare_controller_parameters(core::ParameterStore& store) {
+  // Declaration only: the combination checks are controller_params_from()'s (at configure).
+  try {
+    controller_params(Target::declare(store));
+  } catch (const control::ControlError&) {
+  }
+}
+
+ControllerParams controller_params_from(const core::ParameterStore& store) {
+  return controller_params(Target::read(store));
+}
+
+void declare_controller_node_parameters(core::ParameterStore& store) {
+  try {
+    node_params(Target::declare(store));
+  } catch (const control::ControlError&) {
+  }
+}
+
+ControllerNodeParams controller_node_params_from(const core::ParameterStore& store) {
+  return node_params(Target::read(store));
 }
 
 ControllerParams load_controller_params(const std::string& path) {
   core::ParameterStore store(kControllerNodeName);
   store.set_overrides(core::load_parameter_file(path, kControllerNodeName));
   ControllerParams params = declare_controller_params(store);
+  // The node's own keys live in the same file; they are checked here too but not returned.
+  node_params(Target::declare(store));
   const std::vector<core::ParameterOverride> unknown = store.unused_overrides();
   if (!unknown.empty()) {
     const core::ParameterOverride& first = unknown.front();

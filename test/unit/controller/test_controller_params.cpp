@@ -94,6 +94,35 @@ TEST(ControllerParams, RejectsInvertedLimits) {
   EXPECT_NE(error.find("u_min_deg"), std::string::npos) << error;
 }
 
+TEST(ControllerParams, ShippedFileHasTheNodeParametersWithSafeDefaults) {
+  ddc::core::ParameterStore store("controller");
+  store.set_overrides(ddc::core::load_parameter_file(DDC_CONFIG_DIR "/controller.yaml", "controller"));
+  ddc::controller::declare_controller_parameters(store);
+  ddc::controller::declare_controller_node_parameters(store);
+  EXPECT_TRUE(store.unused_overrides().empty());
+  const ddc::controller::ControllerNodeParams p = ddc::controller::controller_node_params_from(store);
+  EXPECT_EQ(p.mode, "idle");
+  EXPECT_EQ(p.joint_name, "ankle_pitch");
+  EXPECT_TRUE(p.model_file.empty());
+  EXPECT_DOUBLE_EQ(p.safety.stale_timeout_s, 0.3);
+  EXPECT_DOUBLE_EQ(p.safety.release_rate_dps, 200.0);
+  EXPECT_DOUBLE_EQ(p.safety_rate_hz, 50.0);
+  EXPECT_FALSE(p.safety.arm_on_activate) << "a cold start must wait for an operator";
+}
+
+TEST(ControllerParams, RejectsAnUnknownModeNamingIt) {
+  const std::string error = expect_error("controller:\n  ros__parameters:\n    mode: cruise\n");
+  EXPECT_NE(error.find("mode = 'cruise'"), std::string::npos) << error;
+}
+
+TEST(ControllerParams, DeclaringWithoutCheckingLeavesTheCombinationToTheRead) {
+  ddc::core::ParameterStore store("controller");
+  store.set_overrides({{{"u_min_deg", 40.0}, "test"}, {{"u_max_deg", 10.0}, "test"}});
+  ddc::controller::declare_controller_parameters(store);  // no throw: every key is declared
+  EXPECT_TRUE(store.has("ddc.offset.max_integral_kmh"));
+  EXPECT_THROW(ddc::controller::controller_params_from(store), ddc::control::ControlError);
+}
+
 TEST(ControllerParams, RejectsAWrongType) {
   const std::string error =
       expect_error("controller:\n  ros__parameters:\n    ddc:\n      n1: many\n");

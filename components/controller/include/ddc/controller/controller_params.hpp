@@ -12,6 +12,7 @@
 #include "ddc/control/random_explorer.hpp"
 #include "ddc/core/parameters.hpp"
 #include "ddc/controller/ddc_controller.hpp"
+#include "ddc/controller/safety.hpp"
 
 namespace ddc::controller {
 
@@ -32,14 +33,42 @@ struct ControllerParams {
   double control_period_s() const { return 1.0 / control_rate_hz; }
 };
 
+/// The parameters only the controller node has (mode, target, model, safety), in the same
+/// parameter file (config/controller.yaml) as the gains.
+struct ControllerNodeParams {
+  std::string mode = "idle";      ///< idle | random | pid1 | pid2 | ddc
+  double target_kmh = 0.0;        ///< constant target until a profile arrives [km/h]
+  double target_max_kmh = 20.0;   ///< highest target accepted from any source [km/h]
+  std::string model_file;         ///< loaded at configure when not empty
+  std::string joint_name = "ankle_pitch";
+  double safety_rate_hz = 50.0;   ///< staleness checks and release-ramp updates [Hz]
+  SafetyParams safety;            ///< timeouts, release rate, arm_on_activate (u_min_deg unset)
+};
+
 /// Declares every parameter ("control_rate_hz", "pid1.kp", "ddc.alpha", …) on @p store with
 /// its type, range and description, and returns the values (defaults, or the store's
 /// overrides). @throws core::ParameterError for an override of the wrong type or out of range
 /// (naming the parameter, value and source); control::ControlError if the combination is
-/// invalid (e.g. u_min_deg >= u_max_deg).
+/// invalid (e.g. u_min_deg >= u_max_deg), checked once all are declared.
 ControllerParams declare_controller_params(core::ParameterStore& store);
 
-/// Reads the `controller` node's entries of a ROS 2-format parameter file.
+/// Declares the same parameters without checking their combination (a node's constructor;
+/// its configure calls controller_params_from()). @throws core::ParameterError as above.
+void declare_controller_parameters(core::ParameterStore& store);
+/// Reads the parameters declare_controller_parameters() declared and checks their combination.
+/// @throws control::ControlError naming the parameter and value; core::ParameterError if one
+///         is not declared.
+ControllerParams controller_params_from(const core::ParameterStore& store);
+
+/// Declares the node-only parameters ("mode", "target_kmh", "stale_timeout_s", …) with type,
+/// range and description. @throws core::ParameterError for a bad override.
+void declare_controller_node_parameters(core::ParameterStore& store);
+/// Reads and checks them. @throws control::ControlError naming the parameter and value (an
+/// unknown mode, target_kmh above target_max_kmh, an empty joint_name).
+ControllerNodeParams controller_node_params_from(const core::ParameterStore& store);
+
+/// Reads the `controller` node's entries of a ROS 2-format parameter file. The node-only keys
+/// are checked too (so a typo there is caught) but not returned.
 /// @throws core::ParameterFileError for a malformed file; core::ParameterError for an unknown
 ///         key (naming it and its file:line), a wrong type or a value out of range.
 ControllerParams load_controller_params(const std::string& path);

@@ -1,0 +1,152 @@
+#pragma once
+/// @file
+/// Everything the controller node does per tick, without DDS: the measured inputs, the mode
+/// (idle | random | pid1 | pid2 | ddc) and its switching rules, the target profile, the model
+/// hot swap, the safety supervisor and the release ramp. The node only turns messages into
+/// calls and results into messages.
+///
+/// The control path is tools/ddc_experiment's run_episode: per tick a control::StateEstimator
+/// fed with the newest speed and ankle angle, then control::Controller::step(ControlContext)
+/// of the selected mode, with ctx.last_command_deg the command sent at the previous tick.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ddc/control/pid1.hpp"
+#include "ddc/control/pid2.hpp"
+#include "ddc/control/random_explorer.hpp"
+#include "ddc/control/state_estimator.hpp"
+#include "ddc/controller/controller_params.hpp"
+#include "ddc/controller/ddc_controller.hpp"
+#include "ddc/controller/mode.hpp"
+#include "ddc/controller/safety.hpp"
+#include "ddc/controller/target_profile.hpp"
+#include "ddc/ddcnet/model.hpp"
+
+namespace ddc::controller {
+
+/// The result of one control tick.
+struct TickResult {
+  double time_s = 0;                  ///< node time of the tick [s]
+  Mode mode = Mode::kIdle;
+  bool stepped = false;               ///< the mode's controller ran (armed, not idle, no fault)
+  double command_deg = 0;             ///< the command to send [deg]
+  double target_kmh = 0;              ///< target for the tick the command takes effect (t+1) [km/h]
+  double speed_kmh = 0;               ///< newest measured speed [km/h]
+  std::vector<double> predicted_kmh;  ///< ddc: s_{t+1..t+N}; empty otherwise
+  double loss = 0;                    ///< ddc: the optimized sequence's loss; 0 otherwise
+  double solve_time_us = 0;           ///< wall time of Controller::step() [µs]; 0 if not stepped
+};
+
+/// One thing that happened, for the node's log and diagnostics.
+struct LoopEvent {
+  enum class Kind : std::uint8_t { kFault, kFaultCleared, kReleased, kArmed, kModeSwitched, kModel };
+  Kind kind;
+  std::string text;
+};
+
+/// The per-tick logic of the controller node. Not thread-safe: call it from one thread.
+class ControlLoop {
+ public:
+  /// A steady clock in ns for the solve time (the core reads no clock itself); may be empty
+  /// (solve times are then 0).
+  using Stopwatch = std::function<std::int64_t()>;
+
+  /// @param params   every controller parameter (limits, period, gains)
+  /// @param safety   the safety parameters (u_min_deg is taken from @p params)
+  /// @param model    a model for ddc mode, if one is loaded
+  /// @throws control::ControlError for a model the DDC controller cannot drive or bad params.
+  ControlLoop(const ControllerParams& params, SafetyParams safety,
+              const std::optional<ddcnet::Model>& model, Stopwatch stopwatch = {});
+
+  /// Activation at @p now_s: disarmed (SafetySupervisor::start), the command at u_min with no
+  /// ramp, every controller and the estimator reset, no measurement yet.
+  void start(double now_s);
+
+  // --- inputs ------------------------------------------------------------------------------
+  /// A vehicle/state: speed [km/h] and its valid flag; a non-finite speed counts as invalid.
+  void on_vehicle_state(double now_s, double stamp_s, double speed_kmh, bool valid);
+  /// A joint_state: the ankle angle [deg]; a non-finite angle is ignored (returns false).
+  bool on_joint_state(double now_s, double stamp_s, double ankle_deg);
+
+  // --- commands ----------------------------------------------------------------------------
+  /// Why switching to @p mode is refused (ddc without a model), or std::nullopt.
+  std::optional<std::string> switch_refusal(Mode mode) const;
+  /// Switches to @p mode (no-op if it is the current one): the new controller and the
+  /// estimator are reset. @throws control::ControlError with switch_refusal()'s reason.
+  void set_mode(Mode mode, double now_s);
+  /// The mode at construction, unchecked: ddc without a model is the kNoModel fault.
+  void set_initial_mode(Mode mode) { mode_ = mode; }
+  Mode mode() const { return mode_; }
+
+  void set_target(TargetProfile profile) { target_ = std::move(profile); }
+  const TargetProfile& target() const { return target_; }
+
+  /// Hot swap (between ticks): the DDC controller takes @p model (keeping its warm start when
+  /// the horizon is unchanged), or is created with it. @throws control::ControlError (and keeps
+  /// the old model) if the model's shape does not fit.
+  void set_model(const ddcnet::Model& model);
+  bool has_model() const { return ddc_ != nullptr; }
+  /// N of the current model, 0 without one.
+  int horizon() const { return ddc_ ? ddc_->horizon() : 0; }
+
+  /// Latches the e-stop fault: the command ramps to u_min.
+  void e_stop(double now_s);
+  /// Re-arms if no fault condition is present: clears latched faults and resets the current
+  /// controller and the estimator (no integral carried over). @return the refusal reason.
+  std::optional<std::string> rearm(double now_s);
+
+  // --- time --------------------------------------------------------------------------------
+  /// One control tick at @p now_s (strictly after the previous one): evaluates the faults; if
+  /// armed, not idle and fault-free, steps the mode's controller, else takes the ramp value.
+  TickResult tick(double now_s);
+  /// The fast safety check at @p now_s: evaluates the faults (so a stale stream is seen
+  /// between control ticks) and, while the release ramp is still above u_min (or reaches it
+  /// now), returns the ramp command to send at once.
+  std::optional<double> safety_tick(double now_s);
+
+  // --- state -------------------------------------------------------------------------------
+  bool armed() const { return safety_.armed(); }
+  Faults faults() const { return safety_.faults(); }
+  std::string describe_faults() const { return safety_.describe(safety_.faults()); }
+  /// The command sent last (tick or safety_tick) [deg].
+  double last_command_deg() const { return last_command_deg_; }
+  const ControllerParams& params() const { return params_; }
+  /// Events since the last call, oldest first.
+  std::vector<LoopEvent> take_events();
+
+ private:
+  control::Controller& controller(Mode mode);
+  /// Evaluates the safety supervisor and starts the release ramp when driving stops.
+  void refresh(double now_s);
+  void reset_control();
+  void push(LoopEvent::Kind kind, std::string text) { events_.push_back({kind, std::move(text)}); }
+
+  ControllerParams params_;
+  control::Pid1 pid1_;
+  control::Pid2 pid2_;
+  control::RandomExplorer random_;
+  std::unique_ptr<DdcController> ddc_;
+  control::StateEstimator estimator_;
+  SafetySupervisor safety_;
+  ReleaseRamp ramp_;
+  Stopwatch stopwatch_;
+  TargetProfile target_;
+  Mode mode_ = Mode::kIdle;
+
+  std::optional<double> speed_kmh_;
+  std::optional<double> ankle_deg_;
+  double last_command_deg_;
+  std::optional<double> last_step_s_;  // time of the last controller step since its reset
+  bool driving_ = false;               // the mode's controller commands the pedal
+  bool ramp_pending_ = false;          // safety_tick() still has ramp values to send
+  std::vector<double> targets_;        // scratch: the target over the horizon
+  std::vector<LoopEvent> events_;
+};
+
+}  // namespace ddc::controller

@@ -1,0 +1,20 @@
+#pragma once
+/// @file
+/// The controller node's modes (the `mode` parameter and ControllerStatus::mode).
+
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+namespace ddc::controller {
+
+/// The controller's modes. kIdle commands u_min (through the release ramp); the others step
+/// their control::Controller (ddc only with a model).
+enum class Mode : std::uint8_t { kIdle, kRandom, kPid1, kPid2, kDdc };
+
+/// "idle", "random", "pid1", "pid2", "ddc".
+std::string_view mode_name(Mode mode);
+/// The mode of @p name, or std::nullopt.
+std::optional<Mode> parse_mode(std::string_view name);
+
+}  // namespace ddc::controller

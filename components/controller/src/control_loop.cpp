@@ -1,0 +1,216 @@
+#include "ddc/controller/control_loop.hpp"
+
+#include <cmath>
+#include <exception>
+#include <utility>
+
+namespace ddc::controller {
+namespace {
+
+SafetyParams with_limits(SafetyParams safety, const ControllerParams& params) {
+  safety.u_min_deg = params.u_min_deg;
+  return safety;
+}
+
+std::string fault_names(Faults faults) {
+  std::string text;
+  for (std::uint32_t bit = 1; bit != 0 && bit <= faults.bits; bit <<= 1) {
+    if ((faults.bits & bit) == 0) continue;
+    if (!text.empty()) text += ", ";
+    text += fault_name(static_cast<Fault>(bit));
+  }
+  return text;
+}
+
+}  // namespace
+
+ControlLoop::ControlLoop(const ControllerParams& params, SafetyParams safety,
+                         const std::optional<ddcnet::Model>& model, Stopwatch stopwatch)
+    : params_(params),
+      pid1_(params.pid1),
+      pid2_(params.pid2),
+      random_(params.random),
+      ddc_(model ? std::make_unique<DdcController>(*model, params.ddc) : nullptr),
+      safety_(with_limits(safety, params)),
+      ramp_(params.u_min_deg, safety.release_rate_dps),
+      stopwatch_(std::move(stopwatch)),
+      target_(TargetProfile::constant(0.0, 0.0)),
+      last_command_deg_(params.u_min_deg) {}
+
+control::Controller& ControlLoop::controller(Mode mode) {
+  switch (mode) {
+    case Mode::kRandom:
+      return random_;
+    case Mode::kPid1:
+      return pid1_;
+    case Mode::kPid2:
+      return pid2_;
+    case Mode::kDdc:
+      if (ddc_) return *ddc_;
+      break;
+    case Mode::kIdle:
+      break;
+  }
+  throw control::ControlError("mode " + std::string(mode_name(mode)) + " has no controller");
+}
+
+void ControlLoop::start(double now_s) {
+  safety_.start();
+  ramp_.clear();
+  ramp_pending_ = false;
+  driving_ = false;
+  last_command_deg_ = params_.u_min_deg;
+  speed_kmh_.reset();
+  ankle_deg_.reset();
+  pid1_.reset();
+  pid2_.reset();
+  random_.reset();
+  if (ddc_) ddc_->reset();
+  reset_control();
+  refresh(now_s);
+}
+
+void ControlLoop::on_vehicle_state(double now_s, double stamp_s, double speed_kmh, bool valid) {
+  const bool usable = valid && std::isfinite(speed_kmh);
+  if (usable) speed_kmh_ = speed_kmh;
+  safety_.on_vehicle_state(now_s, std::isfinite(stamp_s) ? stamp_s : now_s, usable);
+  if (!usable) refresh(now_s);  // release now, not at the next safety tick
+}
+
+bool ControlLoop::on_joint_state(double now_s, double stamp_s, double ankle_deg) {
+  if (!std::isfinite(ankle_deg)) return false;
+  ankle_deg_ = ankle_deg;
+  safety_.on_joint_state(now_s, std::isfinite(stamp_s) ? stamp_s : now_s);
+  return true;
+}
+
+std::optional<std::string> ControlLoop::switch_refusal(Mode mode) const {
+  if (mode == Mode::kDdc && !ddc_) {
+    return "mode ddc: no model loaded (set model_file or publish trainer/model)";
+  }
+  return std::nullopt;
+}
+
+void ControlLoop::set_mode(Mode mode, double now_s) {
+  if (mode == mode_) return;
+  if (const auto refusal = switch_refusal(mode)) throw control::ControlError(*refusal);
+  const Mode old = mode_;
+  mode_ = mode;
+  reset_control();
+  push(LoopEvent::Kind::kModeSwitched,
+       "mode " + std::string(mode_name(old)) + " -> " + std::string(mode_name(mode)));
+  refresh(now_s);
+}
+
+void ControlLoop::set_model(const ddcnet::Model& model) {
+  if (ddc_) {
+    ddc_->set_model(model);
+  } else {
+    ddc_ = std::make_unique<DdcController>(model, params_.ddc);
+  }
+  push(LoopEvent::Kind::kModel, "model: horizon " + std::to_string(ddc_->horizon()) + ", dataset '" +
+                                    model.metadata().dataset_id + "'");
+}
+
+void ControlLoop::e_stop(double now_s) {
+  safety_.e_stop();
+  refresh(now_s);
+}
+
+std::optional<std::string> ControlLoop::rearm(double now_s) {
+  safety_.set_model_missing(mode_ == Mode::kDdc && !ddc_);
+  std::optional<std::string> refusal = safety_.rearm(now_s);
+  if (refusal) return refusal;
+  push(LoopEvent::Kind::kArmed, "re-armed in mode " + std::string(mode_name(mode_)));
+  // Always a fresh start: no integral, filter or warm start carried over from before the fault.
+  reset_control();
+  refresh(now_s);
+  return std::nullopt;
+}
+
+void ControlLoop::reset_control() {
+  if (mode_ != Mode::kIdle && (mode_ != Mode::kDdc || ddc_)) controller(mode_).reset();
+  estimator_.reset();
+  last_step_s_.reset();
+}
+
+void ControlLoop::refresh(double now_s) {
+  safety_.set_model_missing(mode_ == Mode::kDdc && !ddc_);
+  const SafetyEvents events = safety_.evaluate(now_s);
+  if (events.raised.any()) push(LoopEvent::Kind::kFault, "fault: " + safety_.describe(events.raised));
+  if (events.cleared.any()) push(LoopEvent::Kind::kFaultCleared, "fault cleared: " + fault_names(events.cleared));
+  if (events.released) {
+    push(LoopEvent::Kind::kReleased, "released: " + safety_.describe(safety_.faults()) +
+                                         " (re-arm needed once it clears)");
+  }
+  if (events.armed) push(LoopEvent::Kind::kArmed, "armed automatically (arm_on_activate)");
+  const bool drive = safety_.armed() && mode_ != Mode::kIdle;
+  if (driving_ && !drive) {
+    ramp_.start(last_command_deg_, now_s);
+    ramp_pending_ = true;
+  } else if (!driving_ && drive) {
+    reset_control();
+    ramp_.clear();
+    ramp_pending_ = false;
+  }
+  driving_ = drive;
+}
+
+TickResult ControlLoop::tick(double now_s) {
+  refresh(now_s);
+  TickResult r;
+  r.time_s = now_s;
+  r.mode = mode_;
+  r.speed_kmh = speed_kmh_.value_or(0.0);
+  const double period_s = params_.control_period_s();
+  const std::size_t n = mode_ == Mode::kDdc && ddc_ ? static_cast<std::size_t>(ddc_->horizon()) : 1;
+  targets_.resize(n);
+  target_.sample(now_s + period_s, period_s, targets_);
+  r.target_kmh = targets_.front();
+
+  if (driving_ && speed_kmh_ && ankle_deg_) {
+    try {
+      const double dt_s = last_step_s_ ? now_s - *last_step_s_ : period_s;
+      control::ControlContext ctx;
+      ctx.time_s = now_s;
+      ctx.state = estimator_.update(*speed_kmh_, *ankle_deg_, dt_s);
+      ctx.target_kmh = targets_;
+      ctx.last_command_deg = last_command_deg_;
+      control::Controller& c = controller(mode_);
+      const std::int64_t t0_ns = stopwatch_ ? stopwatch_() : 0;
+      r.command_deg = c.step(ctx);
+      const std::int64_t t1_ns = stopwatch_ ? stopwatch_() : 0;
+      r.solve_time_us = static_cast<double>(t1_ns - t0_ns) / 1e3;
+      r.stepped = true;
+      last_step_s_ = now_s;
+      if (mode_ == Mode::kDdc) {
+        const DdcController::Solution& s = ddc_->last_solution();
+        r.predicted_kmh = s.predicted_kmh;
+        r.loss = s.loss;
+      }
+    } catch (const std::exception& e) {
+      safety_.step_failed(std::string(mode_name(mode_)) + ": " + e.what());
+      refresh(now_s);
+      r = TickResult{now_s, mode_, false, 0.0, targets_.front(), speed_kmh_.value_or(0.0), {}, 0.0, 0.0};
+    }
+  }
+  if (!r.stepped) {
+    r.command_deg = ramp_.value(now_s);
+    if (ramp_.done(now_s)) ramp_pending_ = false;
+  }
+  last_command_deg_ = r.command_deg;
+  return r;
+}
+
+std::optional<double> ControlLoop::safety_tick(double now_s) {
+  refresh(now_s);
+  if (driving_ || !ramp_pending_) return std::nullopt;
+  const double command_deg = ramp_.value(now_s);
+  if (ramp_.done(now_s)) ramp_pending_ = false;
+  last_command_deg_ = command_deg;
+  return command_deg;
+}
+
+std::vector<LoopEvent> ControlLoop::take_events() { return std::exchange(events_, {}); }
+
+}  // namespace ddc::controller

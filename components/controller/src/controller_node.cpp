@@ -1,0 +1,423 @@
+#include "ddc/controller/controller_node.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cstdio>
+#include <exception>
+#include <string_view>
+#include <utility>
+
+#include "ddc/core/runtime/convert.hpp"
+#include "ddc/ddcnet/model.hpp"
+
+namespace ddc::controller {
+namespace {
+
+using namespace std::chrono_literals;
+using Trigger_Response = ddc_srvs::srv::Trigger_Response;
+
+constexpr auto kDiagnosticsPeriod = 1s;
+
+std::chrono::nanoseconds period_of(double rate_hz) {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(1.0 / rate_hz));
+}
+
+double seconds_of(const builtin_interfaces::msg::Time& stamp) {
+  return static_cast<double>(core::from_time_msg(stamp)) * 1e-9;
+}
+
+std::string fixed(double value, int decimals) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
+  return buffer;
+}
+
+std::string hex64(std::uint64_t value) {
+  char buffer[17];
+  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(value));
+  return buffer;
+}
+
+/// A TrainerModel checksum as a number: hex digits, any case, optional "0x".
+std::optional<std::uint64_t> parse_hex64(std::string_view text) {
+  if (text.starts_with("0x") || text.starts_with("0X")) text.remove_prefix(2);
+  std::uint64_t value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value, 16);
+  if (text.empty() || ec != std::errc{} || end != text.data() + text.size()) return std::nullopt;
+  return value;
+}
+
+std::int64_t steady_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+Trigger_Response reply(bool success, std::string message) {
+  Trigger_Response r;
+  r.success(success);
+  r.message(std::move(message));
+  return r;
+}
+
+std::string fault_list(Faults faults) {
+  if (!faults.any()) return "none";
+  std::string text;
+  for (std::uint32_t bit = 1; bit != 0 && bit <= faults.bits; bit <<= 1) {
+    if ((faults.bits & bit) == 0) continue;
+    if (!text.empty()) text += ",";
+    text += fault_name(static_cast<Fault>(bit));
+  }
+  return text;
+}
+
+}  // namespace
+
+ControllerNode::ControllerNode(std::shared_ptr<core::Context> context, core::NodeOptions options)
+    : Node(std::move(context), std::move(options)) {
+  declare_controller_parameters(parameters());
+  declare_controller_node_parameters(parameters());
+  on_set_handle_ = add_on_set_parameters_callback(
+      [this](const std::vector<core::Parameter>& p) { return on_set_parameters(p); });
+}
+
+ControllerNode::~ControllerNode() {
+  on_set_handle_.reset();  // no set may reach a node being destroyed
+  stop();                  // no callback may run while the members go
+  stop_io();
+  release();
+}
+
+// --- parameters ------------------------------------------------------------------------------
+
+core::SetResult ControllerNode::on_set_parameters(const std::vector<core::Parameter>& parameters) {
+  // Remote sets already run on the executor (run_sync then runs inline); a local set from
+  // another thread is moved onto it, so the loop is only ever touched by one thread.
+  auto result = std::make_shared<core::SetResult>(core::SetResult{false, "controller busy: the set did not run"});
+  const bool finished = executor().run_sync(
+      [this, result, parameters] { *result = apply_parameters(parameters); }, kTransitionTimeout);
+  if (!finished) return {false, "controller busy: the set did not run within " +
+                                    std::to_string(kTransitionTimeout.count()) + " s"};
+  return *result;
+}
+
+core::SetResult ControllerNode::apply_parameters(const std::vector<core::Parameter>& parameters) {
+  const bool configured = state() == State::Inactive || state() == State::Active;
+  std::optional<Mode> mode;
+  std::optional<double> target_kmh;
+  double target_max_kmh = get<double>("target_max_kmh");
+  for (const core::Parameter& p : parameters) {
+    if (p.name == "target_max_kmh") target_max_kmh = std::get<double>(p.value);
+  }
+  for (const core::Parameter& p : parameters) {
+    if (p.name == "mode") {
+      const std::string& name = std::get<std::string>(p.value);
+      mode = parse_mode(name);
+      if (!mode) return {false, "mode = '" + name + "': must be one of idle, random, pid1, pid2, ddc"};
+      if (loop_) {
+        if (const auto refusal = loop_->switch_refusal(*mode)) return {false, *refusal};
+      }
+    } else if (p.name == "target_kmh") {
+      target_kmh = std::get<double>(p.value);
+      if (*target_kmh > target_max_kmh) {
+        return {false, "target_kmh = " + fixed(*target_kmh, 3) + ": must be <= target_max_kmh = " +
+                           fixed(target_max_kmh, 3)};
+      }
+    } else if (configured) {
+      return {false, p.name + ": read at configure; cleanup and configure again to change it"};
+    }
+  }
+  if (loop_) {
+    const double now = now_s();
+    if (mode) loop_->set_mode(*mode, now);
+    if (target_kmh) {
+      loop_->set_target(TargetProfile::constant(*target_kmh, node_params_.target_max_kmh));
+      log().info("target: constant " + fixed(*target_kmh, 2) + " km/h (parameter target_kmh)");
+    }
+    drain_events();
+  }
+  return {true, ""};
+}
+
+// --- lifecycle -------------------------------------------------------------------------------
+
+ControllerNode::CallbackReturn ControllerNode::on_configure(State) {
+  try {
+    const ControllerParams params = controller_params_from(parameters());
+    ControllerNodeParams node = controller_node_params_from(parameters());
+    std::optional<ddcnet::Model> model;
+    std::string source = "none";
+    if (!node.model_file.empty()) {
+      model = ddcnet::load_model(node.model_file);  // "path: reason" when missing or corrupt
+      source = node.model_file;
+    }
+    try {
+      loop_.emplace(params, node.safety, model, steady_ns);
+    } catch (const control::ControlError& e) {
+      throw control::ControlError("model_file = '" + node.model_file + "': " + e.what());
+    }
+    loop_->set_initial_mode(*parse_mode(node.mode));
+    loop_->set_target(TargetProfile::constant(node.target_kmh, node.target_max_kmh));
+    control_period_ = period_of(params.control_rate_hz);
+    safety_period_ = period_of(node.safety_rate_hz);
+    node_params_ = std::move(node);
+    model_source_ = std::move(source);
+    joint_states_ignored_ = 0;
+    last_rejection_ = "none";
+
+    command_pub_ = create_publisher<ddc_msgs::msg::JointCommand>("musashi/joint_command", core::qos::kCommand);
+    status_pub_ = create_publisher<ddc_msgs::msg::ControllerStatus>("~/status", core::qos::kSensor);
+    vehicle_sub_ = create_subscription<ddc_msgs::msg::VehicleState>(
+        "vehicle/state", core::qos::kSensor, [this](const ddc_msgs::msg::VehicleState& m) { on_vehicle_state(m); });
+    joint_sub_ = create_subscription<ddc_msgs::msg::JointState>(
+        "musashi/joint_state", core::qos::kSensor, [this](const ddc_msgs::msg::JointState& m) { on_joint_state(m); });
+    target_sub_ = create_subscription<ddc_msgs::msg::ControllerTarget>(
+        "~/target", core::qos::kCommand, [this](const ddc_msgs::msg::ControllerTarget& m) { on_target(m); });
+    model_sub_ = create_subscription<ddc_msgs::msg::TrainerModel>(
+        "trainer/model", core::qos::kLatched, [this](const ddc_msgs::msg::TrainerModel& m) { on_model(m); });
+    e_stop_srv_ = create_service<Trigger_Request, Trigger_Response>(
+        "~/e_stop", [this](const Trigger_Request& r) { return on_e_stop(r); });
+    rearm_srv_ = create_service<Trigger_Request, Trigger_Response>(
+        "~/rearm", [this](const Trigger_Request& r) { return on_rearm(r); });
+  } catch (const std::exception& e) {
+    release();
+    log().error(std::string("configure failed: ") + e.what());
+    set_transition_reason(e.what());
+    return CallbackReturn::Failure;
+  }
+  log().info("configured: mode " + node_params_.mode + ", model " + model_source_ + ", " +
+             fixed(1e9 / static_cast<double>(control_period_.count()), 1) + " Hz control, " +
+             fixed(1e9 / static_cast<double>(safety_period_.count()), 1) + " Hz safety");
+  return CallbackReturn::Success;
+}
+
+ControllerNode::CallbackReturn ControllerNode::on_activate(State) {
+  loop_->start(now_s());
+  last_solve_time_us_ = 0;
+  last_command_deg_ = loop_->last_command_deg();
+  running_ = true;
+  control_timer_ = create_timer(control_period_, [this] { on_control_tick(); });
+  safety_timer_ = create_timer(safety_period_, [this] { on_safety_tick(); });
+  diagnostics_timer_ = create_timer(kDiagnosticsPeriod, [this] { report(); });
+  log().info(node_params_.safety.arm_on_activate
+                 ? "activated: arms automatically once vehicle/state and joint_state are fresh (arm_on_activate)"
+                 : "activated DISARMED: the pedal stays released until " + name() + "/rearm");
+  drain_events();
+  report();
+  return CallbackReturn::Success;
+}
+
+ControllerNode::CallbackReturn ControllerNode::on_deactivate(State) {
+  stop_io();
+  set_diagnostic(core::DiagnosticLevel::Ok, "inactive");
+  return CallbackReturn::Success;
+}
+
+ControllerNode::CallbackReturn ControllerNode::on_cleanup(State) {
+  release();
+  return CallbackReturn::Success;
+}
+
+ControllerNode::CallbackReturn ControllerNode::on_shutdown(State) {
+  stop_io();
+  release();
+  return CallbackReturn::Success;
+}
+
+ControllerNode::CallbackReturn ControllerNode::on_error(State) {
+  stop_io();
+  release();
+  return CallbackReturn::Success;
+}
+
+void ControllerNode::stop_io() {
+  running_ = false;
+  control_timer_.reset();
+  safety_timer_.reset();
+  diagnostics_timer_.reset();
+}
+
+void ControllerNode::release() {
+  e_stop_srv_.reset();
+  rearm_srv_.reset();
+  vehicle_sub_.reset();
+  joint_sub_.reset();
+  target_sub_.reset();
+  model_sub_.reset();
+  command_pub_.reset();
+  status_pub_.reset();
+  loop_.reset();
+}
+
+// --- inputs ----------------------------------------------------------------------------------
+
+void ControllerNode::on_vehicle_state(const ddc_msgs::msg::VehicleState& msg) {
+  if (!running_) return;
+  loop_->on_vehicle_state(now_s(), seconds_of(msg.stamp()), msg.speed_kmh(), msg.valid());
+  drain_events();
+}
+
+void ControllerNode::on_joint_state(const ddc_msgs::msg::JointState& msg) {
+  if (!running_) return;
+  std::size_t index = 0;
+  if (!msg.names().empty()) {
+    const auto it = std::find(msg.names().begin(), msg.names().end(), node_params_.joint_name);
+    index = static_cast<std::size_t>(it - msg.names().begin());
+  }
+  if (index >= msg.position_deg().size() ||
+      !loop_->on_joint_state(now_s(), seconds_of(msg.stamp()), msg.position_deg()[index])) {
+    ++joint_states_ignored_;
+  }
+}
+
+void ControllerNode::on_target(const ddc_msgs::msg::ControllerTarget& msg) {
+  if (!loop_) return;
+  const double start_s = seconds_of(msg.stamp());
+  try {
+    loop_->set_target(TargetProfile::from_message(msg.profile(), msg.values(), start_s,
+                                                  loop_->target().at(start_s), node_params_.target_max_kmh));
+  } catch (const std::exception& e) {
+    warn(std::string("controller target rejected: ") + e.what());
+    return;
+  }
+  std::string values;
+  for (double v : msg.values()) values += (values.empty() ? "" : ", ") + fixed(v, 2);
+  log().info("target: profile " + std::to_string(msg.profile()) + " [" + values + "] from t = " + fixed(start_s, 3) + " s");
+}
+
+void ControllerNode::on_model(const ddc_msgs::msg::TrainerModel& msg) {
+  if (!loop_) return;
+  const std::string what = "trainer/model version " + std::to_string(msg.version());
+  try {
+    const std::string_view bytes(reinterpret_cast<const char*>(msg.model().data()), msg.model().size());
+    const std::uint64_t actual = ddcnet::fnv1a64(bytes);
+    const std::optional<std::uint64_t> claimed = parse_hex64(msg.checksum());
+    if (!claimed) throw ddcnet::ModelError("checksum '" + msg.checksum() + "' is not hexadecimal");
+    if (*claimed != actual) {
+      throw ddcnet::ModelError("checksum " + msg.checksum() + " does not match the model bytes (" + hex64(actual) + ")");
+    }
+    const ddcnet::Model model = ddcnet::deserialize_model(bytes, what);
+    loop_->set_model(model);  // between ticks: everything runs on the executor thread
+  } catch (const std::exception& e) {
+    warn(what + " rejected, keeping model " + model_source_ + ": " + e.what());
+    return;
+  }
+  model_source_ = what + " (dataset '" + msg.dataset_id() + "', test loss " + fixed(msg.test_loss(), 4) + ")";
+  drain_events();
+  report();
+}
+
+ControllerNode::Trigger_Response ControllerNode::on_e_stop(const Trigger_Request&) {
+  if (!running_) return reply(true, "not active: nothing is commanded");
+  loop_->e_stop(now_s());
+  log().error("e-stop requested");
+  drain_events();
+  // The first ramp value goes out now, not at the next safety tick.
+  if (const auto command = loop_->safety_tick(now_s())) publish_command(*command);
+  return reply(true, "released: e-stop latched until " + name() + "/rearm");
+}
+
+ControllerNode::Trigger_Response ControllerNode::on_rearm(const Trigger_Request&) {
+  if (!running_) return reply(false, "not active");
+  if (const auto refusal = loop_->rearm(now_s())) {
+    log().warn("re-arm refused: " + *refusal);
+    return reply(false, *refusal);
+  }
+  drain_events();
+  report();
+  return reply(true, "armed in mode " + std::string(mode_name(loop_->mode())));
+}
+
+// --- timers ----------------------------------------------------------------------------------
+
+void ControllerNode::on_control_tick() {
+  if (!running_) return;
+  const TickResult r = loop_->tick(now_s());
+  publish_command(r.command_deg);
+  if (r.stepped) last_solve_time_us_ = r.solve_time_us;
+
+  ddc_msgs::msg::ControllerStatus status;
+  status.stamp(core::to_time_msg(now_ns()));
+  status.mode(std::string(mode_name(r.mode)));
+  status.target_kmh(r.target_kmh);
+  status.speed_kmh(r.speed_kmh);
+  status.command_deg(r.command_deg);
+  status.predicted_kmh(r.predicted_kmh);
+  status.loss(r.loss);
+  status.solve_time_us(r.solve_time_us);
+  status_pub_->publish(status);
+  drain_events();
+}
+
+void ControllerNode::on_safety_tick() {
+  if (!running_) return;
+  if (const auto command = loop_->safety_tick(now_s())) publish_command(*command);
+  drain_events();
+}
+
+void ControllerNode::publish_command(double command_deg) {
+  ddc_msgs::msg::JointCommand command;
+  command.stamp(core::to_time_msg(now_ns()));
+  command.names({node_params_.joint_name});
+  command.position_deg({command_deg});
+  command_pub_->publish(command);
+  last_command_deg_ = command_deg;
+}
+
+// --- diagnostics -----------------------------------------------------------------------------
+
+void ControllerNode::drain_events() {
+  if (!loop_) return;
+  const std::vector<LoopEvent> events = loop_->take_events();
+  for (const LoopEvent& e : events) {
+    switch (e.kind) {
+      case LoopEvent::Kind::kFault:
+      case LoopEvent::Kind::kReleased:
+        log().error(e.text);
+        break;
+      case LoopEvent::Kind::kFaultCleared:
+      case LoopEvent::Kind::kArmed:
+      case LoopEvent::Kind::kModeSwitched:
+      case LoopEvent::Kind::kModel:
+        log().info(e.text);
+        break;
+    }
+  }
+  if (!events.empty()) report();
+}
+
+void ControllerNode::warn(const std::string& text) {
+  log().warn(text);
+  last_rejection_ = text;
+  // Published at once (it differs from the current status); the next report() restores the
+  // level of the present state and keeps the text under "last_rejection".
+  set_diagnostic(core::DiagnosticLevel::Warn, text, {{"last_rejection", last_rejection_}});
+}
+
+void ControllerNode::report() {
+  if (!loop_ || !running_) return;
+  const Faults faults = loop_->faults();
+  core::DiagnosticLevel level = core::DiagnosticLevel::Ok;
+  std::string message;
+  if (faults.any()) {
+    level = core::DiagnosticLevel::Error;
+    message = "released: " + loop_->describe_faults();
+  } else if (!loop_->armed()) {
+    level = core::DiagnosticLevel::Warn;
+    message = "disarmed: call " + name() + "/rearm to arm";
+  } else {
+    message = "armed, mode " + std::string(mode_name(loop_->mode()));
+  }
+  const double now = now_s();
+  set_diagnostic(level, std::move(message),
+                 {{"mode", std::string(mode_name(loop_->mode()))},
+                  {"armed", loop_->armed() ? "true" : "false"},
+                  {"fault", fault_list(faults)},
+                  {"target_kmh", fixed(loop_->target().at(now), 3)},
+                  {"command_deg", fixed(last_command_deg_, 3)},
+                  {"last_solve_time_us", fixed(last_solve_time_us_, 1)},
+                  {"model", model_source_},
+                  {"joint_states_ignored", std::to_string(joint_states_ignored_)},
+                  {"last_rejection", last_rejection_}});
+}
+
+}  // namespace ddc::controller

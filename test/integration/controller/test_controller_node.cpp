@@ -1,0 +1,521 @@
+// The controller node over loopback DDS in sim time: the test publishes `clock`, plays a trivial
+// first-order car (vehicle/state, joint_state from the node's own joint_command), and checks the
+// lifecycle, the cold start, the release on stale data and on e-stop, re-arming, mode rules and
+// the model hot swap. Every time asserted is node (sim) time, never wall time.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "adapter_test_util.hpp"
+#include "ddc/controller/controller_node.hpp"
+#include "ddc/core/parameter_file.hpp"
+#include "ddc/core/runtime/convert.hpp"
+#include "ddc/core/runtime/service.hpp"
+#include "ddc/ddcnet/model.hpp"
+#include "ddc/ddcnet/train.hpp"
+
+namespace ddc::controller {
+namespace {
+
+using namespace std::chrono_literals;
+using test::Collector;
+using test::eventually;
+using DiagnosticArray = diagnostic_msgs::msg::DiagnosticArray;
+using JointCommand = ddc_msgs::msg::JointCommand;
+using ControllerStatus = ddc_msgs::msg::ControllerStatus;
+using Trigger_Request = ddc_srvs::srv::Trigger_Request;
+using Trigger_Response = ddc_srvs::srv::Trigger_Response;
+namespace Level = diagnostic_msgs::msg::DiagnosticStatus_Constants;
+
+// Domains 170–177 are this file's.
+constexpr int kLifecycleDomain = 170;
+constexpr int kConfigureDomain = 171;
+constexpr int kStaleDomain = 172;
+constexpr int kColdStartDomain = 173;
+constexpr int kEStopDomain = 174;
+constexpr int kModelDomain = 175;
+constexpr int kShippedFileDomain = 176;
+constexpr int kTargetDomain = 177;
+
+constexpr std::int64_t kStepNs = 20'000'000;  // the test's sim step: one safety period
+constexpr double kStepS = 0.02;
+constexpr double kStaleTimeoutS = 0.3;        // the shipped value
+constexpr double kControlPeriodS = 0.2;
+constexpr double kUMinDeg = 0.0;
+constexpr double kTargetKmh = 3.0;
+constexpr double kContactDeg = 12.0;          // the car moves only above it
+constexpr int kHorizon = 30;                  // the test model's N: the paper's shape
+constexpr auto kCallTimeout = 10s;
+
+std::string config(const char* name) { return std::string(DDC_CONFIG_DIR) + "/" + name; }
+
+core::ParameterOverride param(std::string name, core::ParameterValue value) {
+  return {core::Parameter{std::move(name), std::move(value)}, "test"};
+}
+
+/// The shipped parameter file, then sim time and the test's overrides.
+std::vector<core::ParameterOverride> params(std::vector<core::ParameterOverride> extra) {
+  std::vector<core::ParameterOverride> p = core::load_parameter_file(config("controller.yaml"), "controller");
+  p.push_back(param("use_sim_time", true));
+  p.insert(p.end(), extra.begin(), extra.end());
+  return p;
+}
+
+double stamp_s(const builtin_interfaces::msg::Time& t) { return static_cast<double>(core::from_time_msg(t)) * 1e-9; }
+
+bool has_status(const DiagnosticArray& a, std::uint8_t level, const std::string& text) {
+  for (const auto& s : a.status()) {
+    if (s.name() == "controller" && s.level() == level && s.message().find(text) != std::string::npos) return true;
+  }
+  return false;
+}
+
+/// A tiny DDC-Net trained with ddcnet::train on a synthetic first-order car stream.
+ddcnet::Model train_tiny_model() {
+  std::vector<ddcnet::StreamRow> rows;
+  double v = 0, previous_v = 0, previous_u = kContactDeg;
+  for (int k = 0; k < 160; ++k) {
+    const double u = kContactDeg + 8.0 + 8.0 * std::sin(0.15 * k) + 4.0 * std::sin(0.41 * k);
+    ddcnet::StreamRow r;
+    r.time_s = k * kControlPeriodS;
+    r.velocity_kmh = v;
+    r.acceleration_mps2 = (v - previous_v) / kControlPeriodS / 3.6;
+    r.joint_angle_deg = previous_u;
+    r.joint_velocity_dps = 0;
+    r.command_deg = u;
+    r.target_kmh = kTargetKmh;
+    rows.push_back(r);
+    previous_v = v;
+    previous_u = u;
+    v += kControlPeriodS * (0.4 * std::max(0.0, u - kContactDeg) - v) / 2.0;
+  }
+  ddcnet::NetworkShape shape;
+  shape.horizon = kHorizon;
+  shape.hidden = {80, 50, 20};
+  ddcnet::TrainOptions options;
+  options.epochs = 3;
+  options.seed = 11;
+  options.dataset_id = "synthetic first-order car";
+  return ddcnet::train(rows, shape, options).model;
+}
+
+ddc_msgs::msg::TrainerModel model_message(const std::string& bytes, std::uint32_t version, std::uint64_t checksum) {
+  ddc_msgs::msg::TrainerModel m;
+  m.version(version);
+  m.dataset_id("synthetic");
+  m.test_loss(0.1);
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(checksum));
+  m.checksum(hex);
+  m.model(std::vector<std::uint8_t>(bytes.begin(), bytes.end()));
+  return m;
+}
+
+/// The controller node, a sim clock, a first-order car and the probes, on one domain.
+class Rig {
+ public:
+  Rig(int domain, std::vector<core::ParameterOverride> overrides)
+      : node_context_(test::loopback_context(domain, "controller")),
+        probe_(test::loopback_context(domain, "probe")),
+        clock_(probe_, core::dds_topic_name("clock"), core::qos::kClock),
+        vehicle_(probe_, core::dds_topic_name("vehicle/state"), core::qos::kSensor),
+        joint_(probe_, core::dds_topic_name("musashi/joint_state"), core::qos::kSensor),
+        target_(probe_, core::dds_topic_name("controller/target"), core::qos::kCommand),
+        model_(probe_, core::dds_topic_name("trainer/model"), core::qos::kLatched),
+        commands(probe_, "musashi/joint_command", core::qos::kCommand.with_depth(5000)),
+        status(probe_, "controller/status", core::qos::kSensor.with_depth(5000)),
+        diagnostics(probe_, "diagnostics", core::qos::kEvent.with_depth(1000)),
+        e_stop_(probe_, "controller/e_stop"),
+        rearm_(probe_, "controller/rearm"),
+        node(core::make_node<ControllerNode>(node_context_, core::NodeOptions{"controller", params(std::move(overrides))})) {}
+
+  /// Configures and activates, and waits for every endpoint to match.
+  void bring_up() {
+    const auto configured = node->trigger(core::Transition::Configure);
+    ASSERT_TRUE(configured.succeeded()) << configured.reason;
+    ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
+    ASSERT_TRUE(commands.wait_matched()) << "joint_command not discovered within 10 s";
+    ASSERT_TRUE(status.wait_matched()) << "controller/status not discovered within 10 s";
+    ASSERT_TRUE(eventually([&] {
+      return vehicle_.matched_subscriptions() > 0 && joint_.matched_subscriptions() > 0 &&
+             clock_.matched_subscriptions() > 0 && target_.matched_subscriptions() > 0 &&
+             model_.matched_subscriptions() > 0;
+    }, test::kDiscoveryTimeout)) << "the node's subscriptions not discovered within 10 s";
+  }
+
+  /// Moves sim time on by @p ns and waits until the node has seen it.
+  bool advance(std::int64_t ns = kStepNs) {
+    now_ns_ += ns;
+    rosgraph_msgs::msg::Clock c;
+    c.clock(core::to_time_msg(now_ns_));
+    return eventually([&] {
+      clock_.publish(c);
+      return node->now_ns() == now_ns_;
+    });
+  }
+
+  /// One car step: the speed follows the newest joint command; then the sensors are published
+  /// stamped with the current sim time (vehicle/state only if @p vehicle).
+  void step(bool vehicle = true, bool valid = true) {
+    ASSERT_TRUE(advance()) << "the node did not follow the clock to " << now_s();
+    const std::vector<JointCommand> sent = commands.samples();
+    const double u = sent.empty() ? kUMinDeg : sent.back().position_deg().at(0);
+    speed_kmh_ += kStepS * (0.4 * std::max(0.0, u - kContactDeg) - speed_kmh_) / 2.0;
+    if (vehicle) {
+      ddc_msgs::msg::VehicleState v;
+      v.stamp(core::to_time_msg(now_ns_));
+      v.speed_kmh(speed_kmh_);
+      v.valid(valid);
+      vehicle_.publish(v);
+      last_vehicle_s_ = now_s();
+    }
+    ddc_msgs::msg::JointState j;
+    j.stamp(core::to_time_msg(now_ns_));
+    j.names({"ankle_pitch"});
+    j.position_deg({u});
+    j.velocity_dps({0.0});
+    j.position_from_muscles_deg({u});
+    joint_.publish(j);
+  }
+  void run_for(double seconds, bool vehicle = true) {
+    const int steps = static_cast<int>(std::lround(seconds / kStepS));
+    for (int i = 0; i < steps && !testing::Test::HasFatalFailure(); ++i) step(vehicle);
+  }
+
+  Trigger_Response e_stop() { return e_stop_.call(Trigger_Request(), kCallTimeout); }
+  Trigger_Response rearm() { return rearm_.call(Trigger_Request(), kCallTimeout); }
+  void publish_target(std::uint8_t profile, std::vector<double> values) {
+    ddc_msgs::msg::ControllerTarget t;
+    t.stamp(core::to_time_msg(now_ns_));
+    t.profile(profile);
+    t.values(std::move(values));
+    target_.publish(t);
+  }
+  void publish_model(const ddc_msgs::msg::TrainerModel& m) { model_.publish(m); }
+
+  /// Commands (stamp, position) stamped after @p after_s.
+  std::vector<std::pair<double, double>> commands_after(double after_s) {
+    std::vector<std::pair<double, double>> out;
+    for (const JointCommand& c : commands.samples()) {
+      if (stamp_s(c.stamp()) > after_s + 1e-9) out.emplace_back(stamp_s(c.stamp()), c.position_deg().at(0));
+    }
+    return out;
+  }
+  std::vector<ControllerStatus> status_after(double after_s) {
+    std::vector<ControllerStatus> out;
+    for (const ControllerStatus& s : status.samples()) {
+      if (stamp_s(s.stamp()) > after_s + 1e-9) out.push_back(s);
+    }
+    return out;
+  }
+  /// Waits until a command stamped after @p after_s satisfies @p match (the last one is in flight).
+  bool command_seen(double after_s, const std::function<bool(double)>& match) {
+    return eventually([&] {
+      for (const auto& [t, u] : commands_after(after_s)) {
+        if (match(u)) return true;
+      }
+      return false;
+    });
+  }
+
+  double now_s() const { return static_cast<double>(now_ns_) * 1e-9; }
+  double last_vehicle_s() const { return last_vehicle_s_; }
+  double speed_kmh() const { return speed_kmh_; }
+
+ private:
+  std::shared_ptr<core::Context> node_context_;
+  std::shared_ptr<core::Context> probe_;
+  core::Publisher<rosgraph_msgs::msg::Clock> clock_;
+  core::Publisher<ddc_msgs::msg::VehicleState> vehicle_;
+  core::Publisher<ddc_msgs::msg::JointState> joint_;
+  core::Publisher<ddc_msgs::msg::ControllerTarget> target_;
+  core::Publisher<ddc_msgs::msg::TrainerModel> model_;
+
+ public:
+  Collector<JointCommand> commands;
+  Collector<ControllerStatus> status;
+  Collector<DiagnosticArray> diagnostics;
+
+ private:
+  core::Client<Trigger_Request, Trigger_Response> e_stop_;
+  core::Client<Trigger_Request, Trigger_Response> rearm_;
+  std::int64_t now_ns_ = 1'000'000'000;  // sim time starts at 1 s
+  double speed_kmh_ = 0;
+  double last_vehicle_s_ = 0;
+
+ public:
+  std::shared_ptr<ControllerNode> node;
+};
+
+std::vector<core::ParameterOverride> driving(std::vector<core::ParameterOverride> extra = {}) {
+  std::vector<core::ParameterOverride> p = {param("mode", std::string("pid1")), param("target_kmh", kTargetKmh)};
+  p.insert(p.end(), extra.begin(), extra.end());
+  return p;
+}
+
+TEST(ControllerNode, WalksTheLifecycleAndPublishesOnlyWhileActive) {
+  Rig rig(kLifecycleDomain, driving({param("arm_on_activate", true)}));
+  EXPECT_EQ(rig.node->state(), core::State::Unconfigured);
+  for (int round = 0; round < 2; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    ASSERT_TRUE(rig.node->trigger(core::Transition::Configure).succeeded());
+    EXPECT_EQ(rig.node->state(), core::State::Inactive);
+    ASSERT_TRUE(rig.commands.wait_matched());
+    ASSERT_TRUE(rig.status.wait_matched());
+    const double inactive_from = rig.now_s();
+    rig.run_for(1.0);
+    EXPECT_TRUE(rig.commands_after(inactive_from).empty()) << "joint_command while inactive";
+    EXPECT_TRUE(rig.status_after(inactive_from).empty()) << "status while inactive";
+
+    ASSERT_TRUE(rig.node->trigger(core::Transition::Activate).succeeded());
+    EXPECT_EQ(rig.node->state(), core::State::Active);
+    const double active_from = rig.now_s();
+    rig.run_for(1.0);
+    EXPECT_TRUE(eventually([&] { return rig.status_after(active_from).size() >= 4; }))
+        << "no status at 5 Hz while active";
+    EXPECT_TRUE(rig.command_seen(active_from, [](double) { return true; })) << "no joint_command while active";
+
+    ASSERT_TRUE(rig.node->trigger(core::Transition::Deactivate).succeeded());
+    std::this_thread::sleep_for(50ms);  // samples already on the wire
+    const double deactivated_at = rig.now_s();
+    rig.run_for(1.0);
+    EXPECT_TRUE(rig.commands_after(deactivated_at).empty()) << "joint_command after deactivate";
+    EXPECT_TRUE(rig.status_after(deactivated_at).empty()) << "status after deactivate";
+    ASSERT_TRUE(rig.node->trigger(core::Transition::Cleanup).succeeded());
+    EXPECT_EQ(rig.node->state(), core::State::Unconfigured);
+  }
+  EXPECT_TRUE(rig.node->trigger(core::Transition::UnconfiguredShutdown).succeeded());
+  EXPECT_EQ(rig.node->state(), core::State::Finalized);
+}
+
+TEST(ControllerNode, ConfigureFailsNamingTheBadParameterOrFile) {
+  Rig rig(kConfigureDomain, {});
+  const auto reason_for = [&](core::Parameter bad) {
+    const core::SetResult set = rig.node->parameters().set({bad});
+    EXPECT_TRUE(set.successful) << set.reason;
+    const core::TransitionResult r = rig.node->trigger(core::Transition::Configure);
+    EXPECT_FALSE(r.succeeded());
+    EXPECT_EQ(rig.node->state(), core::State::Unconfigured);
+    return r.reason;
+  };
+  const std::string corrupt = testing::TempDir() + "/controller_corrupt.ddcnet";
+  {
+    std::string bytes = ddcnet::serialize_model(train_tiny_model());
+    bytes[bytes.size() / 2] ^= 0x5A;
+    std::ofstream(corrupt, std::ios::binary) << bytes;
+  }
+  const std::string corrupt_reason = reason_for({"model_file", corrupt});
+  EXPECT_NE(corrupt_reason.find(corrupt), std::string::npos) << corrupt_reason;
+  EXPECT_NE(reason_for({"model_file", std::string("/nonexistent/m.ddcnet")}).find("/nonexistent/m.ddcnet"),
+            std::string::npos);
+  ASSERT_TRUE(rig.node->parameters().set({{"model_file", std::string()}}).successful);
+  EXPECT_NE(reason_for({"u_min_deg", 50.0}).find("u_min_deg = 50"), std::string::npos) << "u_min_deg >= u_max_deg";
+  ASSERT_TRUE(rig.node->parameters().set({{"u_min_deg", 0.0}}).successful);
+  // A bad mode is refused when it is set, with the reason.
+  const core::SetResult mode = rig.node->parameters().set({{"mode", std::string("cruise")}});
+  EXPECT_FALSE(mode.successful);
+  EXPECT_NE(mode.reason.find("mode = 'cruise'"), std::string::npos) << mode.reason;
+  std::remove(corrupt.c_str());
+
+  const auto ok = rig.node->trigger(core::Transition::Configure);
+  EXPECT_TRUE(ok.succeeded()) << ok.reason;
+  const core::SetResult gain = rig.node->parameters().set({{"pid1.kp", 1.0}});
+  EXPECT_FALSE(gain.successful) << "gains are read at configure";
+  EXPECT_NE(gain.reason.find("pid1.kp: read at configure"), std::string::npos) << gain.reason;
+
+  // From a parameter file (no set to refuse it), configure names it.
+  auto file_node = core::make_node<ControllerNode>(
+      test::loopback_context(kConfigureDomain, "file"),
+      core::NodeOptions{"controller_file", params({param("mode", std::string("cruise"))})});
+  const core::TransitionResult from_file = file_node->trigger(core::Transition::Configure);
+  EXPECT_FALSE(from_file.succeeded());
+  EXPECT_NE(from_file.reason.find("mode = 'cruise'"), std::string::npos) << from_file.reason;
+  EXPECT_EQ(file_node->state(), core::State::Unconfigured);
+}
+
+TEST(ControllerNode, ReleasesOnStaleVehicleStateAndStaysReleasedUntilRearm) {
+  Rig rig(kStaleDomain, driving({param("arm_on_activate", true)}));
+  rig.bring_up();
+  const double start_s = rig.now_s();
+  rig.run_for(2.0);
+  // pid1 presses (above the pedal contact) while the car is below the target.
+  ASSERT_TRUE(rig.command_seen(start_s, [](double u) { return u > kContactDeg; })) << "pid1 did not press";
+  ASSERT_LT(rig.speed_kmh(), kTargetKmh);
+  const double pressed = rig.commands.samples().back().position_deg().at(0);
+  // From 30° the 200 deg/s ramp takes 0.15 s, so the bound below leaves 0.03 s for detection.
+  ASSERT_LE(pressed, 30.0) << "the scenario needs a moderate command";
+
+  // vehicle/state stops; clock and joint_state go on.
+  rig.run_for(1.0, /*vehicle=*/false);
+  const double last_s = rig.last_vehicle_s();
+  ASSERT_TRUE(rig.command_seen(last_s, [](double u) { return u == kUMinDeg; })) << "never released to u_min";
+  double reached_s = 0;
+  for (const auto& [t, u] : rig.commands_after(last_s)) {
+    if (u == kUMinDeg) {
+      reached_s = t;
+      break;
+    }
+  }
+  std::cout << "[ measured ] last vehicle/state " << last_s << " s, u_min reached " << reached_s << " s (+"
+            << reached_s - last_s << " s) from " << pressed << " deg\n";
+  EXPECT_LE(reached_s, last_s + kStaleTimeoutS + kControlPeriodS + 1e-6);
+  EXPECT_GT(reached_s, last_s + kStaleTimeoutS) << "released before the timeout";
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    return has_status(a, Level::ERROR, "vehicle/state stale");
+  })) << "no ERROR diagnostic naming the stale vehicle/state";
+
+  // Re-arm is refused while it is stale.
+  const Trigger_Response refused = rig.rearm();
+  EXPECT_FALSE(refused.success());
+  EXPECT_NE(refused.message().find("vehicle/state stale"), std::string::npos) << refused.message();
+
+  // vehicle/state resumes: still released, only u_min goes out.
+  const double resumed_s = rig.now_s();
+  rig.run_for(1.0);
+  const auto after = rig.commands_after(resumed_s);
+  ASSERT_GE(after.size(), 4u) << "u_min is still sent at the control rate";
+  for (const auto& [t, u] : after) EXPECT_EQ(u, kUMinDeg) << "pressed again at " << t << " s without a re-arm";
+
+  const Trigger_Response armed = rig.rearm();
+  EXPECT_TRUE(armed.success()) << armed.message();
+  const double rearmed_s = rig.now_s();
+  rig.run_for(1.0);
+  EXPECT_TRUE(rig.command_seen(rearmed_s, [](double u) { return u > kContactDeg; })) << "no pressing after rearm";
+}
+
+TEST(ControllerNode, AFreshNodeWithValidDataSendsOnlyUMinUntilRearmed) {
+  Rig rig(kColdStartDomain, driving());  // arm_on_activate false: the shipped value
+  rig.bring_up();
+  const double start_s = rig.now_s();
+  rig.run_for(2.0);
+  ASSERT_TRUE(eventually([&] { return rig.commands_after(start_s).size() >= 9; })) << "no commands at 5 Hz";
+  for (const auto& [t, u] : rig.commands_after(start_s)) EXPECT_EQ(u, kUMinDeg) << "pressed at " << t << " s";
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    return has_status(a, Level::WARN, "disarmed");
+  })) << "no WARN diagnostic saying it is disarmed";
+
+  const Trigger_Response armed = rig.rearm();
+  ASSERT_TRUE(armed.success()) << armed.message();
+  const double rearmed_s = rig.now_s();
+  rig.run_for(1.0);
+  EXPECT_TRUE(rig.command_seen(rearmed_s, [](double u) { return u > kContactDeg; }));
+}
+
+TEST(ControllerNode, EStopReleasesAndLatches) {
+  Rig rig(kEStopDomain, driving({param("arm_on_activate", true)}));
+  rig.bring_up();
+  rig.run_for(1.0);
+  ASSERT_TRUE(rig.command_seen(0.0, [](double u) { return u > kContactDeg; }));
+  const Trigger_Response stopped = rig.e_stop();
+  EXPECT_TRUE(stopped.success()) << stopped.message();
+  const double stopped_s = rig.now_s();
+  rig.run_for(1.0);
+  ASSERT_TRUE(rig.command_seen(stopped_s - 1e-3, [](double u) { return u == kUMinDeg; }));
+  const auto after = rig.commands_after(stopped_s + 0.3);  // 0.3 s: the ramp is over
+  ASSERT_FALSE(after.empty());
+  for (const auto& [t, u] : after) EXPECT_EQ(u, kUMinDeg) << "pressed at " << t << " s after the e-stop";
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) { return has_status(a, Level::ERROR, "e-stop"); }));
+  EXPECT_TRUE(rig.rearm().success());
+}
+
+TEST(ControllerNode, RefusesDdcWithoutAModelThenRunsTheModelFromTrainerModel) {
+  Rig rig(kModelDomain, driving({param("arm_on_activate", true)}));
+  rig.bring_up();
+  rig.run_for(0.4);
+  const core::SetResult refused = rig.node->parameters().set({{"mode", std::string("ddc")}});
+  EXPECT_FALSE(refused.successful);
+  EXPECT_NE(refused.reason.find("no model loaded"), std::string::npos) << refused.reason;
+  EXPECT_EQ(rig.node->get<std::string>("mode"), "pid1");
+
+  const ddcnet::Model model = train_tiny_model();
+  const std::string bytes = ddcnet::serialize_model(model);
+  rig.publish_model(model_message(bytes, 1, ddcnet::fnv1a64(bytes)));
+  ASSERT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    for (const auto& s : a.status()) {
+      if (s.name() == "controller" && test::diagnostic_value(s, "model").find("trainer/model version 1") == 0) return true;
+    }
+    return false;
+  }, 10s)) << "the model was not picked up";
+  const core::SetResult accepted = rig.node->parameters().set({{"mode", std::string("ddc")}});
+  ASSERT_TRUE(accepted.successful) << accepted.reason;
+
+  const double ddc_from = rig.now_s();
+  rig.run_for(20.4);  // ~100 ticks
+  ASSERT_TRUE(eventually([&] { return rig.status_after(ddc_from + 20.0).size() >= 1; }));
+  std::vector<double> solve_us;
+  for (const ControllerStatus& s : rig.status_after(ddc_from)) {
+    ASSERT_EQ(s.mode(), "ddc");
+    ASSERT_EQ(s.predicted_kmh().size(), static_cast<std::size_t>(kHorizon));
+    EXPECT_GE(s.command_deg(), 0.0);
+    EXPECT_LE(s.command_deg(), 50.0);
+    solve_us.push_back(s.solve_time_us());
+  }
+  ASSERT_GE(solve_us.size(), 90u) << "status is best effort, but loopback loses almost nothing";
+  std::sort(solve_us.begin(), solve_us.end());
+  std::cout << "[ measured ] ddc step in the running node over " << solve_us.size() << " ticks (N = " << kHorizon
+            << ", hidden {80, 50, 20}): median " << solve_us[solve_us.size() / 2] << " us, max " << solve_us.back() << " us\n";
+  EXPECT_GT(solve_us.front(), 0.0) << "solve_time_us is measured";
+
+  // A model whose checksum does not match is refused with a WARN; ddc keeps its model.
+  rig.publish_model(model_message(bytes, 2, ddcnet::fnv1a64(bytes) ^ 1));
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    return has_status(a, Level::WARN, "trainer/model version 2 rejected") && has_status(a, Level::WARN, "checksum");
+  })) << "no WARN about the bad checksum";
+  // Garbage with a matching checksum fails to deserialize: refused the same way.
+  const std::string garbage = "not a model";
+  rig.publish_model(model_message(garbage, 3, ddcnet::fnv1a64(garbage)));
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    return has_status(a, Level::WARN, "trainer/model version 3 rejected");
+  })) << "no WARN about the undecodable model";
+  const double after_bad = rig.now_s();
+  rig.run_for(1.0);
+  ASSERT_TRUE(eventually([&] { return rig.status_after(after_bad).size() >= 4; }));
+  for (const ControllerStatus& s : rig.status_after(after_bad)) {
+    EXPECT_EQ(s.mode(), "ddc");
+    EXPECT_EQ(s.predicted_kmh().size(), static_cast<std::size_t>(kHorizon)) << "the old model runs on";
+  }
+}
+
+TEST(ControllerNode, FollowsARampTargetFromControllerTarget) {
+  Rig rig(kTargetDomain, driving({param("arm_on_activate", true)}));
+  rig.bring_up();
+  rig.run_for(0.4);
+  const double ramp_start_s = rig.now_s();
+  rig.publish_target(2, {0.0, 4.0, 2.0});  // 0 → 4 km/h in 2 s from now
+  rig.run_for(3.0);
+  ASSERT_TRUE(eventually([&] { return rig.status_after(ramp_start_s + 2.6).size() >= 1; }));
+  int on_ramp = 0;
+  for (const ControllerStatus& s : rig.status_after(ramp_start_s + 0.5)) {
+    // The target of a tick is the profile at the tick the command takes effect (t + 0.2 s).
+    const double t = stamp_s(s.stamp()) + kControlPeriodS - ramp_start_s;
+    EXPECT_NEAR(s.target_kmh(), std::min(4.0, 2.0 * t), 1e-6) << "at t = " << t << " s of the ramp";
+    ++on_ramp;
+  }
+  EXPECT_GE(on_ramp, 10);
+  // A malformed profile is refused with a WARN and the ramp stays.
+  rig.publish_target(1, {1.0, 5.0, 2.0});
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    return has_status(a, Level::WARN, "controller target rejected: target PROFILE_STEPS");
+  }));
+}
+
+TEST(ControllerNode, ConfiguresFromTheShippedParameterFile) {
+  auto context = test::loopback_context(kShippedFileDomain, "controller");
+  auto node = core::make_node<ControllerNode>(
+      context, core::NodeOptions{"controller", core::load_parameter_file(config("controller.yaml"), "controller")});
+  EXPECT_TRUE(node->parameters().unused_overrides().empty()) << "a key of the file is not a parameter of the node";
+  const core::TransitionResult r = node->trigger(core::Transition::Configure);
+  EXPECT_TRUE(r.succeeded()) << r.reason;
+  EXPECT_EQ(node->get<std::string>("mode"), "idle");
+  EXPECT_FALSE(node->get<bool>("arm_on_activate")) << "the shipped file must not auto-arm";
+}
+
+}  // namespace
+}  // namespace ddc::controller

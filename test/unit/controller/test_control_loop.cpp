@@ -1,0 +1,388 @@
+// ControlLoop: the controller node's per-tick logic without DDS — modes and their switching,
+// the cold start, the release on faults, re-arming and the model hot swap (components/controller).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ddc/control/pid1.hpp"
+#include "ddc/control/pid2.hpp"
+#include "ddc/control/state_estimator.hpp"
+#include "ddc/controller/control_loop.hpp"
+#include "ddc/core/parameters.hpp"
+#include "ddc/ddcnet/model.hpp"
+
+namespace {
+
+using ddc::controller::ControlLoop;
+using ddc::controller::ControllerParams;
+using ddc::controller::Fault;
+using ddc::controller::LoopEvent;
+using ddc::controller::Mode;
+using ddc::controller::SafetyParams;
+using ddc::controller::TargetProfile;
+using ddc::controller::TickResult;
+namespace control = ddc::control;
+namespace ddcnet = ddc::ddcnet;
+
+constexpr double kPeriodS = 0.2;        // control_rate_hz 5
+constexpr double kSafetyPeriodS = 0.02; // safety_rate_hz 50
+constexpr int kSafetyPerTick = 10;
+constexpr double kStaleS = 0.3;
+constexpr double kRateDps = 200.0;
+constexpr double kUMin = 0.0;
+constexpr double kTargetKmh = 10.0;
+constexpr double kAnkleDeg = 15.0;
+constexpr int kHorizon = 5;
+constexpr double kTimeEps = 1e-9;
+
+ControllerParams controller_params() {
+  ddc::core::ParameterStore store("controller");
+  return ddc::controller::declare_controller_params(store);  // the code defaults
+}
+
+SafetyParams safety_params(bool arm_on_activate = false) {
+  SafetyParams p;
+  p.stale_timeout_s = kStaleS;
+  p.joint_state_timeout_s = kStaleS;
+  p.release_rate_dps = kRateDps;
+  p.arm_on_activate = arm_on_activate;
+  return p;
+}
+
+ddcnet::Model make_model(std::uint64_t seed) {
+  ddcnet::NetworkShape shape;
+  shape.horizon = kHorizon;
+  shape.state_dim = 4;
+  shape.hidden = {8, 6};
+  ddcnet::Standardization st;
+  st.state_mean = Eigen::VectorXd::Constant(4, 1.0);
+  st.state_std = Eigen::VectorXd::LinSpaced(4, 2.0, 5.0);
+  st.command_mean = 20.0;
+  st.command_std = 10.0;
+  st.output_mean = 6.0;
+  st.output_std = 4.0;
+  return ddcnet::Model(shape, st, ddcnet::initial_params(shape, seed));
+}
+
+/// Time of safety step j (0.02 s each), exact multiples so ticks line up.
+double at(int j) { return j * kSafetyPeriodS; }
+
+/// A loop in @p mode with a constant target, started at t = 0.
+ControlLoop make_loop(Mode mode, bool arm_on_activate = false,
+                      const std::optional<ddcnet::Model>& model = std::nullopt,
+                      ControlLoop::Stopwatch stopwatch = {}) {
+  ControlLoop loop(controller_params(), safety_params(arm_on_activate), model, std::move(stopwatch));
+  loop.set_initial_mode(mode);
+  loop.set_target(TargetProfile::constant(kTargetKmh, 20.0));
+  loop.start(0.0);
+  return loop;
+}
+
+void feed(ControlLoop& loop, double t, double speed_kmh, bool valid = true) {
+  loop.on_vehicle_state(t, t, speed_kmh, valid);
+  loop.on_joint_state(t, t, kAnkleDeg);
+}
+
+/// Runs safety steps from..to (inclusive) with fresh data at each while @p feeding, a control
+/// tick every kSafetyPerTick steps; returns every command sent, with its time.
+struct Sent {
+  double t;
+  double command_deg;
+  bool from_tick;
+};
+std::vector<Sent> run(ControlLoop& loop, int from, int to, bool feeding, double speed_kmh = 0.0) {
+  std::vector<Sent> sent;
+  for (int j = from; j <= to; ++j) {
+    const double t = at(j);
+    if (feeding) feed(loop, t, speed_kmh);
+    if (const auto c = loop.safety_tick(t)) sent.push_back({t, *c, false});
+    if (j % kSafetyPerTick == 0) sent.push_back({t, loop.tick(t).command_deg, true});
+  }
+  return sent;
+}
+
+bool has_event(const std::vector<LoopEvent>& events, LoopEvent::Kind kind, const std::string& text) {
+  for (const LoopEvent& e : events) {
+    if (e.kind == kind && e.text.find(text) != std::string::npos) return true;
+  }
+  return false;
+}
+
+TEST(ControlLoop, ModeNamesRoundTrip) {
+  for (Mode m : {Mode::kIdle, Mode::kRandom, Mode::kPid1, Mode::kPid2, Mode::kDdc}) {
+    EXPECT_EQ(ddc::controller::parse_mode(ddc::controller::mode_name(m)), m);
+  }
+  EXPECT_EQ(ddc::controller::parse_mode("pid3"), std::nullopt);
+}
+
+TEST(ControlLoop, ColdStartCommandsOnlyUMinUntilRearmedEvenWithValidData) {
+  ControlLoop loop = make_loop(Mode::kPid1);
+  for (const Sent& s : run(loop, 1, 100, /*feeding=*/true)) {
+    EXPECT_EQ(s.command_deg, kUMin) << "t = " << s.t;
+  }
+  EXPECT_FALSE(loop.armed());
+  EXPECT_FALSE(loop.faults().any()) << loop.describe_faults();
+  ASSERT_EQ(loop.rearm(at(100)), std::nullopt);
+  feed(loop, at(110), 0.0);
+  const TickResult r = loop.tick(at(110));
+  EXPECT_TRUE(r.stepped);
+  EXPECT_GT(r.command_deg, kUMin) << "pid1 presses when below the target";
+}
+
+TEST(ControlLoop, ArmOnActivateStepsAtTheFirstTickWithFreshData) {
+  ControlLoop loop = make_loop(Mode::kPid1, /*arm_on_activate=*/true);
+  EXPECT_FALSE(loop.tick(at(10)).stepped) << "no data yet";
+  feed(loop, at(20), 0.0);
+  EXPECT_TRUE(loop.tick(at(20)).stepped);
+  EXPECT_TRUE(has_event(loop.take_events(), LoopEvent::Kind::kArmed, "arm_on_activate"));
+}
+
+TEST(ControlLoop, RunsTheSameControlPathAsTheExperiment) {
+  // ddc_experiment's run_episode: StateEstimator at each tick, then Controller::step with the
+  // previous command; the node measures dt between its ticks.
+  ControlLoop loop = make_loop(Mode::kPid1, /*arm_on_activate=*/true);
+  control::Pid1 reference(controller_params().pid1);
+  control::StateEstimator estimator;
+  double last_command = kUMin;
+  std::optional<double> last_t;
+  for (int k = 1; k <= 25; ++k) {
+    const double t = k * kPeriodS;
+    const double speed = 0.3 * k;
+    const double ankle = 12.0 + 0.5 * k;
+    loop.on_vehicle_state(t, t, speed, true);
+    loop.on_joint_state(t, t, ankle);
+    const TickResult r = loop.tick(t);
+    ASSERT_TRUE(r.stepped);
+
+    control::ControlContext ctx;
+    ctx.time_s = t;
+    ctx.state = estimator.update(speed, ankle, last_t ? t - *last_t : kPeriodS);
+    const double target = kTargetKmh;
+    ctx.target_kmh = std::span<const double>(&target, 1);
+    ctx.last_command_deg = last_command;
+    const double expected = reference.step(ctx);
+    EXPECT_DOUBLE_EQ(r.command_deg, expected) << "tick " << k;
+    EXPECT_DOUBLE_EQ(r.speed_kmh, speed);
+    last_command = expected;
+    last_t = t;
+  }
+}
+
+TEST(ControlLoop, StaleVehicleStateReleasesWithARampThatReachesUMinInTime) {
+  ControlLoop loop = make_loop(Mode::kPid1, /*arm_on_activate=*/true);
+  constexpr int kLastSample = 50;  // t = 1.0 s
+  run(loop, 1, kLastSample, /*feeding=*/true);
+  ASSERT_TRUE(loop.armed());
+  const double pressed = loop.last_command_deg();
+  ASSERT_GT(pressed, 10.0) << "pid1 should be pressing by now";
+  loop.take_events();
+
+  // vehicle/state stops; joint_state goes on.
+  std::optional<double> released_at;
+  std::optional<double> reached_at;
+  double from = 0;  // the command when the fault was seen (ticks went on until then)
+  for (int j = kLastSample + 1; j <= 150; ++j) {
+    const double t = at(j);
+    loop.on_joint_state(t, t, kAnkleDeg);
+    const std::optional<double> c = loop.safety_tick(t);
+    if (!released_at && !loop.armed()) {
+      released_at = t;
+      ASSERT_TRUE(c) << "the safety tick that detects the fault sends the ramp's first value";
+      from = *c;
+      EXPECT_GE(from, pressed);
+    }
+    if (released_at && !reached_at) {
+      ASSERT_TRUE(c) << "ramp values go out at every safety tick, t = " << t;
+      EXPECT_NEAR(*c, std::max(kUMin, from - kRateDps * (t - *released_at)), 1e-9) << "t = " << t;
+      if (*c == kUMin) reached_at = t;
+    }
+    if (j % kSafetyPerTick == 0) {
+      const TickResult r = loop.tick(t);
+      if (released_at) {
+        EXPECT_FALSE(r.stepped);
+        EXPECT_LE(r.command_deg, from);
+      }
+    }
+  }
+  ASSERT_TRUE(released_at);
+  ASSERT_TRUE(reached_at);
+  const double last_sample_s = at(kLastSample);
+  EXPECT_GT(*released_at, last_sample_s + kStaleS - kTimeEps) << "not before the timeout";
+  EXPECT_LE(*released_at, last_sample_s + kStaleS + kSafetyPeriodS + kTimeEps) << "within one safety period of it";
+  EXPECT_LE(*reached_at, *released_at + (from - kUMin) / kRateDps + kSafetyPeriodS + kTimeEps);
+  EXPECT_TRUE(loop.faults().has(Fault::kVehicleStateStale));
+  const auto events = loop.take_events();
+  EXPECT_TRUE(has_event(events, LoopEvent::Kind::kReleased, "vehicle/state stale"));
+  EXPECT_TRUE(has_event(events, LoopEvent::Kind::kFault, "vehicle/state stale"));
+}
+
+TEST(ControlLoop, StaysReleasedAfterDataResumesUntilRearmThenStartsAfresh) {
+  ControlLoop loop = make_loop(Mode::kPid1, /*arm_on_activate=*/true);
+  run(loop, 1, 250, /*feeding=*/true);  // 5 s below the target: the integral has grown
+  const double wound_up = loop.last_command_deg();
+  run(loop, 251, 300, /*feeding=*/false);
+  ASSERT_FALSE(loop.armed());
+  for (const Sent& s : run(loop, 301, 400, /*feeding=*/true)) {
+    EXPECT_EQ(s.command_deg, kUMin) << "still released at t = " << s.t;
+  }
+  EXPECT_FALSE(loop.faults().any()) << loop.describe_faults();
+  ASSERT_EQ(loop.rearm(at(400)), std::nullopt);
+  EXPECT_TRUE(has_event(loop.take_events(), LoopEvent::Kind::kArmed, "re-armed in mode pid1"));
+
+  // The first tick after the re-arm is a fresh PID1's first tick: no integral carried over.
+  feed(loop, at(410), 0.0);
+  const TickResult r = loop.tick(at(410));
+  ASSERT_TRUE(r.stepped);
+  control::Pid1 fresh(controller_params().pid1);
+  control::ControlContext ctx;
+  ctx.time_s = at(410);
+  ctx.state = control::ControlState{0.0, 0.0, kAnkleDeg, 0.0};
+  const double target = kTargetKmh;
+  ctx.target_kmh = std::span<const double>(&target, 1);
+  ctx.last_command_deg = kUMin;
+  EXPECT_DOUBLE_EQ(r.command_deg, fresh.step(ctx));
+  EXPECT_LT(r.command_deg, wound_up);
+}
+
+TEST(ControlLoop, InvalidVehicleStateReleasesAtOnce) {
+  ControlLoop loop = make_loop(Mode::kPid1, /*arm_on_activate=*/true);
+  run(loop, 1, 30, /*feeding=*/true);
+  const double pressed = loop.last_command_deg();
+  loop.on_vehicle_state(at(31), at(31), 5.0, /*valid=*/false);
+  EXPECT_FALSE(loop.armed()) << "released on the sample, not at the next check";
+  EXPECT_TRUE(loop.faults().has(Fault::kVehicleStateInvalid));
+  const auto first = loop.safety_tick(at(31));
+  ASSERT_TRUE(first);
+  EXPECT_DOUBLE_EQ(*first, pressed);
+  const auto next = loop.safety_tick(at(32));
+  ASSERT_TRUE(next);
+  EXPECT_NEAR(*next, std::max(kUMin, pressed - kRateDps * kSafetyPeriodS), 1e-9);
+}
+
+TEST(ControlLoop, EStopReleasesAndLatchesUntilRearm) {
+  ControlLoop loop = make_loop(Mode::kPid1, /*arm_on_activate=*/true);
+  run(loop, 1, 30, /*feeding=*/true);
+  loop.e_stop(at(30));
+  EXPECT_FALSE(loop.armed());
+  const std::vector<Sent> sent = run(loop, 31, 100, /*feeding=*/true);
+  EXPECT_EQ(sent.back().command_deg, kUMin);
+  EXPECT_TRUE(loop.faults().has(Fault::kEStop));
+  EXPECT_EQ(loop.rearm(at(100)), std::nullopt);
+  EXPECT_TRUE(loop.armed());
+}
+
+TEST(ControlLoop, RearmIsRefusedWhileTheStreamIsStale) {
+  ControlLoop loop = make_loop(Mode::kPid1);
+  feed(loop, at(1), 0.0);
+  loop.tick(at(40));
+  const auto refusal = loop.rearm(at(40));
+  ASSERT_TRUE(refusal);
+  EXPECT_NE(refusal->find("vehicle/state stale"), std::string::npos) << *refusal;
+  EXPECT_FALSE(loop.armed());
+}
+
+TEST(ControlLoop, DdcIsRefusedWithoutAModelAndAcceptedWithOne) {
+  ControlLoop loop = make_loop(Mode::kPid1, /*arm_on_activate=*/true);
+  const auto refusal = loop.switch_refusal(Mode::kDdc);
+  ASSERT_TRUE(refusal);
+  EXPECT_NE(refusal->find("no model loaded"), std::string::npos);
+  EXPECT_THROW(loop.set_mode(Mode::kDdc, 0.1), control::ControlError);
+  EXPECT_EQ(loop.mode(), Mode::kPid1);
+
+  loop.set_model(make_model(3));
+  EXPECT_EQ(loop.switch_refusal(Mode::kDdc), std::nullopt);
+  loop.set_mode(Mode::kDdc, 0.1);
+  EXPECT_EQ(loop.mode(), Mode::kDdc);
+  EXPECT_TRUE(has_event(loop.take_events(), LoopEvent::Kind::kModeSwitched, "mode pid1 -> ddc"));
+  feed(loop, at(10), 2.0);
+  const TickResult r = loop.tick(at(10));
+  ASSERT_TRUE(r.stepped);
+  EXPECT_EQ(r.mode, Mode::kDdc);
+  EXPECT_EQ(r.predicted_kmh.size(), static_cast<std::size_t>(kHorizon));
+}
+
+TEST(ControlLoop, DdcModeWithoutAModelIsAFaultUntilOneArrives) {
+  std::int64_t fake_ns = 0;
+  ControlLoop loop = make_loop(Mode::kDdc, /*arm_on_activate=*/true, std::nullopt, [&fake_ns] {
+    return fake_ns += 1500;  // each reading 1.5 µs after the previous one
+  });
+  feed(loop, at(10), 0.0);
+  EXPECT_FALSE(loop.tick(at(10)).stepped);
+  EXPECT_TRUE(loop.faults().has(Fault::kNoModel));
+  EXPECT_FALSE(loop.armed());
+  EXPECT_TRUE(loop.rearm(at(10))) << "refused while no model";
+
+  loop.set_model(make_model(4));
+  feed(loop, at(20), 0.0);
+  ASSERT_EQ(loop.rearm(at(20)), std::nullopt);
+  const TickResult r = loop.tick(at(20));
+  ASSERT_TRUE(r.stepped);
+  EXPECT_EQ(r.predicted_kmh.size(), static_cast<std::size_t>(kHorizon));
+  EXPECT_DOUBLE_EQ(r.solve_time_us, 1.5) << "the stopwatch is read just around step()";
+  EXPECT_GE(r.command_deg, controller_params().u_min_deg);
+  EXPECT_LE(r.command_deg, controller_params().u_max_deg);
+}
+
+TEST(ControlLoop, ABadModelIsRejectedAndTheOldOneKept) {
+  ControlLoop loop = make_loop(Mode::kDdc, /*arm_on_activate=*/true, make_model(5));
+  ddcnet::NetworkShape shape;
+  shape.horizon = kHorizon;
+  shape.state_dim = 6;  // 4 + 2 history values the layout does not declare
+  shape.hidden = {4};
+  ddcnet::Standardization st;
+  st.state_mean = Eigen::VectorXd::Zero(6);
+  st.state_std = Eigen::VectorXd::Ones(6);
+  const ddcnet::Model bad(shape, st, ddcnet::initial_params(shape, 1));
+  EXPECT_THROW(loop.set_model(bad), control::ControlError);
+  feed(loop, at(10), 0.0);
+  const TickResult r = loop.tick(at(10));
+  EXPECT_TRUE(r.stepped);
+  EXPECT_EQ(r.predicted_kmh.size(), static_cast<std::size_t>(kHorizon));
+}
+
+TEST(ControlLoop, SwitchingResetsTheNewController) {
+  ControlLoop loop = make_loop(Mode::kPid2, /*arm_on_activate=*/true);
+  run(loop, 1, 100, /*feeding=*/true);  // pid2 integrates its increments
+  loop.set_mode(Mode::kPid1, at(100));
+  run(loop, 101, 120, /*feeding=*/true);
+  loop.set_mode(Mode::kPid2, at(120));
+  feed(loop, at(130), 0.0);
+  const TickResult r = loop.tick(at(130));
+  ASSERT_TRUE(r.stepped);
+  control::Pid2 fresh(controller_params().pid2);
+  control::ControlContext ctx;
+  ctx.time_s = at(130);
+  ctx.state = control::ControlState{0.0, 0.0, kAnkleDeg, 0.0};
+  const double target = kTargetKmh;
+  ctx.target_kmh = std::span<const double>(&target, 1);
+  ctx.last_command_deg = 0.0;
+  EXPECT_DOUBLE_EQ(r.command_deg, fresh.step(ctx)) << "pid2 starts from initial_deg again";
+}
+
+TEST(ControlLoop, IdleRampsThePedalOffAndStaysAtUMin) {
+  ControlLoop loop = make_loop(Mode::kPid1, /*arm_on_activate=*/true);
+  run(loop, 1, 50, /*feeding=*/true);
+  const double pressed = loop.last_command_deg();
+  ASSERT_GT(pressed, kUMin);
+  loop.set_mode(Mode::kIdle, at(50));
+  const auto first = loop.safety_tick(at(51));
+  ASSERT_TRUE(first);
+  EXPECT_NEAR(*first, std::max(kUMin, pressed - kRateDps * kSafetyPeriodS), 1e-9);
+  const std::vector<Sent> sent = run(loop, 52, 100, /*feeding=*/true);
+  EXPECT_EQ(sent.back().command_deg, kUMin);
+  EXPECT_TRUE(loop.armed()) << "idle is not a fault";
+  EXPECT_FALSE(loop.tick(at(110)).stepped);
+}
+
+TEST(ControlLoop, TheTargetIsTheProfileAtTheTickTheCommandTakesEffect) {
+  ControlLoop loop = make_loop(Mode::kPid1, /*arm_on_activate=*/true);
+  const std::vector<double> ramp = {0.0, 10.0, 10.0};  // 1 km/h per s from t = 1 s
+  loop.set_target(TargetProfile::from_message(2, ramp, 1.0, 0.0, 20.0));
+  feed(loop, at(150), 0.0);
+  EXPECT_NEAR(loop.tick(at(150)).target_kmh, 2.0 + kPeriodS, 1e-9) << "at t + 0.2 s = 3.2 s";
+}
+
+}  // namespace
