@@ -1,0 +1,57 @@
+#pragma once
+/// @file
+/// dataset_recorder: the topics of a run → a session directory (DESIGN §1, §4). A thin
+/// lifecycle shell around Recorder: configure validates the parameters and the root
+/// directory (an unwritable root_dir fails configure, naming it) and serves `~/record`;
+/// activate subscribes and, with auto_start, starts a session; deactivate closes the session
+/// and unsubscribes. Publishes `recorder/status` every status_period_s while active.
+///
+/// `~/record` (ddc_srvs Record): "start" (only while active), "stop", "split". A write error
+/// closes the session cleanly and sets an ERROR diagnostic; the node stays active and a
+/// "start" opens a new session.
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "ddc/core/runtime/node.hpp"
+#include "ddc/dataset_recorder/recorder.hpp"
+
+namespace ddc::dataset_recorder {
+
+class DatasetRecorderNode : public core::Node {
+ public:
+  DatasetRecorderNode(std::shared_ptr<core::Context> context, core::NodeOptions options);
+  ~DatasetRecorderNode() override;
+
+  CallbackReturn on_configure(State previous) override;
+  CallbackReturn on_activate(State previous) override;
+  CallbackReturn on_deactivate(State previous) override;
+  CallbackReturn on_cleanup(State previous) override;
+  CallbackReturn on_shutdown(State previous) override;
+  CallbackReturn on_error(State previous) override;
+
+ private:
+  void declare_parameters();
+  ddc_srvs::srv::Record_Response on_record(const ddc_srvs::srv::Record_Request& request);
+  void on_write_failure(const std::string& reason);
+  void publish_status();
+  void report(const std::string& event);
+  void stop_session();
+  void stop_io();
+  void release();
+
+  // Set in configure, released in cleanup.
+  std::unique_ptr<Recorder> recorder_;
+  bool auto_start_ = true;
+  std::chrono::nanoseconds status_period_{0};
+  std::shared_ptr<core::Publisher<ddc_msgs::msg::RecorderStatus>> status_publisher_;
+  std::shared_ptr<core::Service<ddc_srvs::srv::Record_Request, ddc_srvs::srv::Record_Response>> record_service_;
+
+  // Set in activate, released in deactivate.
+  std::shared_ptr<void> vehicle_state_, joint_state_, joint_command_, target_, status_;
+  std::shared_ptr<core::Timer> status_timer_;
+  std::optional<std::string> failure_;  ///< the write error that closed the last session
+};
+
+}  // namespace ddc::dataset_recorder

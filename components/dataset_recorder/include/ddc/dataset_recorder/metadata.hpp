@@ -1,0 +1,58 @@
+#pragma once
+/// @file
+/// `metadata.yaml` of a session directory: what was recorded, from where, with which
+/// parameters. Rewritten atomically (write_file_atomically) at start, periodically, at split
+/// and at stop, so it is always a whole file describing the session up to its `end_time_ns`.
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace ddc::dataset_recorder {
+
+/// name → value text (ddc::core::to_string of a parameter value).
+using NamedValues = std::vector<std::pair<std::string, std::string>>;
+
+struct TopicRecord {
+  std::string topic;        ///< "vehicle/state"
+  std::string file;         ///< "vehicle_state.csv"
+  std::uint64_t count = 0;  ///< data lines written
+  bool operator==(const TopicRecord&) const = default;
+};
+
+struct SessionMetadata {
+  std::string session;         ///< directory name, e.g. "run_20261216T051000Z"
+  std::string state;           ///< "recording", "stopped" or "failed"
+  std::string source;          ///< "plant_sim" or "robot"
+  std::int64_t start_time_ns = 0;  ///< node time the session started [ns]
+  std::int64_t end_time_ns = 0;    ///< node time of this rewrite (the end once stopped) [ns]
+  std::vector<TopicRecord> topics;
+  std::uint64_t stream_rows = 0;       ///< rows of stream.csv
+  NamedValues stream_skipped;          ///< StreamSkips by reason
+  std::uint64_t rows_without_target = 0;
+  double control_period_s = 0;         ///< dt of the stream's differences [s]
+  std::uint64_t errors = 0;            ///< write errors in this session
+  std::string last_error;              ///< why it failed (state "failed")
+  std::string controller_params_file;  ///< "" when not given
+  NamedValues controller_parameters;   ///< from that file (node "controller")
+  NamedValues recorder_parameters;     ///< every parameter of the recorder node
+  bool operator==(const SessionMetadata&) const = default;
+};
+
+/// The YAML text. The stream time origin is written as a comment-free key
+/// (`stream_time_origin: session_start`) so a reader knows what stream.csv's time_s means.
+std::string to_yaml(const SessionMetadata& metadata);
+
+/// Parses to_yaml()'s text. @p source names the text in errors.
+/// @throws RecorderError "source: reason" for malformed YAML or a missing key.
+SessionMetadata parse_metadata(const std::string& text, const std::string& source);
+
+/// Reads and parses a metadata.yaml. @throws RecorderError naming the path.
+SessionMetadata read_metadata(const std::string& path);
+
+/// The parameters of node @p node_name in a ROS 2 parameter file, as name → value text.
+/// @throws RecorderError naming the file for an unreadable or malformed file.
+NamedValues load_node_parameters(const std::string& path, const std::string& node_name);
+
+}  // namespace ddc::dataset_recorder

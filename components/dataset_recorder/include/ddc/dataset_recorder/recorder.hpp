@@ -1,0 +1,123 @@
+#pragma once
+/// @file
+/// The dataset recorder without DDS: session directories, per-topic CSVs, the stream CSV and
+/// metadata.yaml. The node feeds it samples and its clock; nothing here reads a clock.
+///
+/// Session directory `<root_dir>/<prefix><YYYYMMDDTHHMMSSZ>` from the node time at start
+/// (sim time under use_sim_time), with "-2", "-3", … appended when that name exists: a
+/// session never overwrites another. Inside: one CSV per topic (samples.hpp), `stream.csv`
+/// (ddcnet::StreamCsvWriter, one row per joint command: stream_row_builder.hpp) and
+/// `metadata.yaml` (metadata.hpp).
+///
+/// A write error (disk full, directory gone) never throws out of the sample methods: the
+/// session is closed at once (state "failed" in its metadata where that can still be
+/// written), the error is counted, and the failure handler is told why.
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "ddc/dataset_recorder/files.hpp"
+#include "ddc/dataset_recorder/metadata.hpp"
+#include "ddc/dataset_recorder/samples.hpp"
+#include "ddc/dataset_recorder/stream_row_builder.hpp"
+#include "ddc/ddcnet/stream.hpp"
+
+namespace ddc::dataset_recorder {
+
+struct RecorderOptions {
+  std::string root_dir;        ///< where session directories go; created if missing
+  std::string session_prefix;  ///< prepended to the time in the session name ([A-Za-z0-9_.-]*)
+  std::string source;          ///< "plant_sim" or "robot"
+  StreamBuilderOptions stream;
+  double metadata_period_s = 5;        ///< metadata.yaml is rewritten this often while recording [s]
+  std::string controller_params_file;  ///< recorded in the metadata; "" = none
+  NamedValues controller_parameters;   ///< its values
+  NamedValues recorder_parameters;     ///< the node's parameters
+};
+
+/// What recorder/status reports.
+struct RecorderStats {
+  bool recording = false;
+  std::string session_dir;     ///< of the current session ("" when stopped)
+  std::uint64_t samples = 0;   ///< topic samples written in the current session
+  std::uint64_t stream_rows = 0;
+  std::uint64_t stream_skipped = 0;
+  std::uint64_t bytes = 0;     ///< bytes of every file of the current session
+  std::uint64_t errors = 0;    ///< write errors since the recorder was made
+  std::uint64_t sessions = 0;  ///< sessions started since the recorder was made
+  std::string last_error;
+};
+
+/// "<prefix>YYYYMMDDTHHMMSSZ" for @p time_ns since the Unix epoch (UTC).
+std::string session_name(const std::string& prefix, std::int64_t time_ns);
+
+class Recorder {
+ public:
+  using FailureHandler = std::function<void(const std::string& reason)>;
+
+  /// Validates the options and checks that root_dir is (or can be made) a writable directory
+  /// by creating and removing a probe file there.
+  /// @throws RecorderError "root_dir = 'path': reason" or naming the bad option.
+  explicit Recorder(RecorderOptions options);
+  ~Recorder();
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+
+  /// Starts a session at node time @p now_ns; returns its directory.
+  /// @throws RecorderError when one is already recording or the directory/files cannot be made.
+  std::string start(std::int64_t now_ns);
+  /// Closes the session (final metadata, state "stopped"). No-op when none is recording.
+  /// @throws RecorderError when the final writes fail (the session is closed anyway).
+  void stop(std::int64_t now_ns);
+  /// stop() then start(); returns the new directory. @throws RecorderError when not recording.
+  std::string split(std::int64_t now_ns);
+  bool recording() const { return session_ != nullptr; }
+
+  // Samples, with the node time they arrived at. Always update the stream state; written
+  // only while recording.
+  void on_vehicle_state(std::int64_t receive_ns, const VehicleStateSample& s);
+  void on_joint_state(std::int64_t receive_ns, const JointStateSample& s);
+  void on_joint_command(std::int64_t receive_ns, const JointCommandSample& s);
+  void on_controller_target(std::int64_t receive_ns, const ControllerTargetSample& s);
+  void on_controller_status(std::int64_t receive_ns, const ControllerStatusSample& s);
+
+  /// Rewrites metadata.yaml when metadata_period_s has passed since the last write.
+  void tick(std::int64_t now_ns);
+
+  RecorderStats stats() const;
+  /// The metadata as it would be written now.
+  SessionMetadata metadata(std::int64_t now_ns, const std::string& state) const;
+  void set_failure_handler(FailureHandler handler) { on_failure_ = std::move(handler); }
+
+ private:
+  struct Session {
+    std::string name;
+    std::string dir;
+    std::int64_t start_ns = 0;
+    std::int64_t last_metadata_ns = 0;
+    std::array<std::unique_ptr<CsvLog>, kTopicCount> logs;
+    std::unique_ptr<ddcnet::StreamCsvWriter> stream;
+  };
+
+  template <class Sample>
+  void write(Topic topic, std::int64_t receive_ns, const Sample& s);
+  void write_metadata(std::int64_t now_ns, const std::string& state);
+  void fail(const std::string& reason);
+  std::uint64_t session_bytes() const;
+
+  RecorderOptions options_;
+  StreamRowBuilder builder_;
+  std::unique_ptr<Session> session_;
+  std::int64_t last_now_ns_ = 0;
+  std::uint64_t errors_ = 0;
+  std::uint64_t sessions_ = 0;
+  std::uint64_t session_errors_ = 0;
+  std::string last_error_;
+  FailureHandler on_failure_;
+};
+
+}  // namespace ddc::dataset_recorder

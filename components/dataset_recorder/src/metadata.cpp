@@ -1,0 +1,142 @@
+#include "ddc/dataset_recorder/metadata.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "ddc/core/parameter_file.hpp"
+#include "ddc/dataset_recorder/files.hpp"
+
+namespace ddc::dataset_recorder {
+namespace {
+
+void emit_map(YAML::Emitter& out, const char* key, const NamedValues& values) {
+  out << YAML::Key << key << YAML::Value << YAML::BeginMap;
+  for (const auto& [name, value] : values) out << YAML::Key << name << YAML::Value << YAML::DoubleQuoted << value;
+  out << YAML::EndMap;
+}
+
+YAML::Node require(const YAML::Node& node, const std::string& key, const std::string& source) {
+  YAML::Node found = node[key];
+  if (!found) throw RecorderError(source + ": missing key '" + key + "'");
+  return found;
+}
+
+template <class T>
+T value_of(const YAML::Node& node, const std::string& key, const std::string& source) {
+  try {
+    return require(node, key, source).as<T>();
+  } catch (const YAML::Exception& e) {
+    throw RecorderError(source + ": key '" + key + "': " + e.what());
+  }
+}
+
+NamedValues map_of(const YAML::Node& node, const std::string& key, const std::string& source) {
+  const YAML::Node map = require(node, key, source);
+  if (!map.IsMap()) throw RecorderError(source + ": key '" + key + "' is not a map");
+  NamedValues values;
+  for (const auto& entry : map) values.emplace_back(entry.first.as<std::string>(), entry.second.as<std::string>());
+  return values;
+}
+
+}  // namespace
+
+std::string to_yaml(const SessionMetadata& m) {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  out << YAML::Key << "format" << YAML::Value << "ddc_dataset_session/1";
+  out << YAML::Key << "session" << YAML::Value << YAML::DoubleQuoted << m.session;
+  out << YAML::Key << "state" << YAML::Value << m.state;
+  out << YAML::Key << "source" << YAML::Value << YAML::DoubleQuoted << m.source;
+  out << YAML::Key << "start_time_ns" << YAML::Value << m.start_time_ns;
+  out << YAML::Key << "end_time_ns" << YAML::Value << m.end_time_ns;
+  out << YAML::Key << "topics" << YAML::Value << YAML::BeginSeq;
+  for (const TopicRecord& t : m.topics) {
+    out << YAML::BeginMap << YAML::Key << "topic" << YAML::Value << t.topic << YAML::Key << "file" << YAML::Value
+        << t.file << YAML::Key << "count" << YAML::Value << t.count << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+  out << YAML::Key << "stream" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "file" << YAML::Value << "stream.csv";
+  out << YAML::Key << "time_origin" << YAML::Value << "session_start";  // time_s = (stamp - start_time_ns) / 1e9
+  out << YAML::Key << "control_period_s" << YAML::Value << YAML::Precision(17) << m.control_period_s;
+  out << YAML::Key << "rows" << YAML::Value << m.stream_rows;
+  out << YAML::Key << "rows_without_target" << YAML::Value << m.rows_without_target;
+  emit_map(out, "skipped", m.stream_skipped);
+  out << YAML::EndMap;
+  out << YAML::Key << "errors" << YAML::Value << m.errors;
+  out << YAML::Key << "last_error" << YAML::Value << YAML::DoubleQuoted << m.last_error;
+  out << YAML::Key << "controller_params_file" << YAML::Value << YAML::DoubleQuoted << m.controller_params_file;
+  emit_map(out, "controller_parameters", m.controller_parameters);
+  emit_map(out, "recorder_parameters", m.recorder_parameters);
+  out << YAML::EndMap;
+  std::string text = out.c_str();
+  text.push_back('\n');
+  return text;
+}
+
+SessionMetadata parse_metadata(const std::string& text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw RecorderError(source + ": " + e.what());
+  }
+  if (!root.IsMap()) throw RecorderError(source + ": not a YAML map");
+  SessionMetadata m;
+  m.session = value_of<std::string>(root, "session", source);
+  m.state = value_of<std::string>(root, "state", source);
+  m.source = value_of<std::string>(root, "source", source);
+  m.start_time_ns = value_of<std::int64_t>(root, "start_time_ns", source);
+  m.end_time_ns = value_of<std::int64_t>(root, "end_time_ns", source);
+  const YAML::Node topics = require(root, "topics", source);
+  if (!topics.IsSequence()) throw RecorderError(source + ": key 'topics' is not a list");
+  for (const auto& t : topics) {
+    m.topics.push_back({value_of<std::string>(t, "topic", source), value_of<std::string>(t, "file", source),
+                        value_of<std::uint64_t>(t, "count", source)});
+  }
+  const YAML::Node stream = require(root, "stream", source);
+  m.stream_rows = value_of<std::uint64_t>(stream, "rows", source);
+  m.rows_without_target = value_of<std::uint64_t>(stream, "rows_without_target", source);
+  m.control_period_s = value_of<double>(stream, "control_period_s", source);
+  m.stream_skipped = map_of(stream, "skipped", source);
+  m.errors = value_of<std::uint64_t>(root, "errors", source);
+  m.last_error = value_of<std::string>(root, "last_error", source);
+  m.controller_params_file = value_of<std::string>(root, "controller_params_file", source);
+  m.controller_parameters = map_of(root, "controller_parameters", source);
+  m.recorder_parameters = map_of(root, "recorder_parameters", source);
+  return m;
+}
+
+SessionMetadata read_metadata(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw RecorderError(path + ": cannot open");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_metadata(text.str(), path);
+}
+
+NamedValues load_node_parameters(const std::string& path, const std::string& node_name) {
+  std::vector<core::ParameterOverride> overrides;
+  try {
+    overrides = core::load_parameter_file(path, node_name);
+  } catch (const std::exception& e) {
+    throw RecorderError(std::string("controller_params_file: ") + e.what());
+  }
+  NamedValues values;
+  for (const core::ParameterOverride& o : overrides) {
+    // Last wins, as in the node: a node-key entry replaces a /** one of the same name.
+    bool replaced = false;
+    for (auto& [name, value] : values) {
+      if (name == o.parameter.name) {
+        value = core::to_string(o.parameter.value);
+        replaced = true;
+      }
+    }
+    if (!replaced) values.emplace_back(o.parameter.name, core::to_string(o.parameter.value));
+  }
+  return values;
+}
+
+}  // namespace ddc::dataset_recorder

@@ -1,0 +1,177 @@
+#include "ddc/trainer/training_job.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace ddc::trainer {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DatasetError(path + ": cannot open the dataset");
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
+
+std::string replace_all(std::string text, const std::string& from, const std::string& to) {
+  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
+    text.replace(at, from.size(), to);
+  }
+  return text;
+}
+
+/// A temporary copy of the complete lines, removed when it goes out of scope.
+class TempCopy {
+ public:
+  explicit TempCopy(std::string_view content) {
+    path_ = (fs::temp_directory_path() / "ddc_trainer_dataset_XXXXXX").string();
+    const int fd = ::mkstemp(path_.data());
+    if (fd < 0) throw DatasetError("cannot create a temporary copy in " + fs::temp_directory_path().string());
+    ::close(fd);
+    std::ofstream out(path_, std::ios::binary | std::ios::trunc);
+    out.write(content.data(), static_cast<std::streamsize>(content.size()));
+    if (!out.flush()) throw DatasetError(path_ + ": cannot write a temporary copy");
+  }
+  ~TempCopy() {
+    std::error_code ec;
+    fs::remove(path_, ec);
+  }
+  TempCopy(const TempCopy&) = delete;
+  TempCopy& operator=(const TempCopy&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+}  // namespace
+
+std::string resolve_dataset_path(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return (fs::path(path) / "stream.csv").string();
+  return path;
+}
+
+std::string checksum_hex(std::string_view bytes) {
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(ddcnet::fnv1a64(bytes)));
+  return text;
+}
+
+std::string dataset_id(const std::string& path, std::string_view bytes) {
+  const fs::path p(path);
+  std::string name = p.filename().string();
+  if (name == "stream.csv" && p.has_parent_path() && !p.parent_path().filename().empty()) {
+    name = p.parent_path().filename().string() + "/" + name;
+  }
+  return name + ":fnv1a64:" + checksum_hex(bytes);
+}
+
+std::string utc_text(std::int64_t time_ns) {
+  const std::time_t t = static_cast<std::time_t>(time_ns / 1'000'000'000);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+Dataset load_dataset(const std::string& path, const ddcnet::NetworkShape& shape, const ddcnet::TrainOptions& options) {
+  if (path.empty()) throw DatasetError("dataset_path = '': must name a stream CSV or a session directory");
+  Dataset d;
+  d.path = resolve_dataset_path(path);
+  std::error_code ec;
+  if (!fs::is_regular_file(d.path, ec)) throw DatasetError(d.path + ": no such file");
+  const std::string bytes = read_bytes(d.path);
+  d.id = dataset_id(d.path, bytes);
+  const std::size_t history = static_cast<std::size_t>(
+      std::max(shape.state_layout.past_commands, shape.state_layout.past_speeds));
+  const std::size_t min_rows = history + static_cast<std::size_t>(shape.horizon) + 1;
+  try {
+    if (!bytes.empty() && bytes.back() != '\n') {
+      const std::size_t last_break = bytes.rfind('\n');
+      const std::string complete = last_break == std::string::npos ? std::string() : bytes.substr(0, last_break + 1);
+      d.dropped_torn_line = true;
+      TempCopy copy(complete);
+      try {
+        d.rows = ddcnet::read_stream_csv(copy.path(), min_rows);
+      } catch (const ddcnet::StreamError& e) {
+        throw ddcnet::StreamError(replace_all(e.what(), copy.path(), d.path));
+      }
+    } else {
+      d.rows = ddcnet::read_stream_csv(d.path, min_rows);
+    }
+    const ddcnet::Windows windows = ddcnet::make_windows(d.rows, shape);
+    const auto total = static_cast<int>(windows.inputs.cols());
+    const int n_test = std::max(1, static_cast<int>(std::lround(total * options.test_fraction)));
+    if (total - n_test < 2) {
+      throw DatasetError(d.path + ": " + std::to_string(d.rows.size()) + " rows give " + std::to_string(total) +
+                         " windows, " + std::to_string(total - n_test) +
+                         " for training after the test split; need >= 2");
+    }
+  } catch (const ddcnet::DdcNetError& e) {
+    throw DatasetError(e.what());
+  }
+  return d;
+}
+
+TrainedModel run_training(const Dataset& dataset, const ddcnet::NetworkShape& shape,
+                          const ddcnet::TrainOptions& options, const std::atomic<bool>& cancel,
+                          const std::function<void(const ddcnet::EpochReport&)>& progress) {
+  ddcnet::TrainResult result = [&] {
+    try {
+      return ddcnet::train(dataset.rows, shape, options, [&](const ddcnet::EpochReport& r) {
+        if (progress) progress(r);
+        if (cancel.load()) throw TrainingCancelled("cancelled after epoch " + std::to_string(r.epoch));
+      });
+    } catch (const ddcnet::DdcNetError& e) {
+      throw TrainerError(e.what());
+    }
+  }();
+  TrainedModel t{std::move(result.model), {}, {}, result.best_test_loss, result.best_epoch,
+                 static_cast<int>(result.epochs.size())};
+  t.bytes = ddcnet::serialize_model(t.model);
+  t.checksum = checksum_hex(t.bytes);
+  return t;
+}
+
+void write_model_file(const TrainedModel& trained, const std::string& path) {
+  try {
+    ddcnet::save_model(trained.model, path);
+  } catch (const ddcnet::DdcNetError& e) {
+    throw TrainerError(e.what());
+  }
+}
+
+void check_model_dir(const std::string& dir) {
+  if (dir.empty()) throw TrainerError("model_dir = '': must name a directory");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw TrainerError("model_dir = '" + dir + "': cannot create the directory: " + ec.message());
+  if (!fs::is_directory(dir, ec)) throw TrainerError("model_dir = '" + dir + "': not a directory");
+  const std::string probe = (fs::path(dir) / ".ddc_trainer_probe").string();
+  {
+    std::ofstream out(probe, std::ios::trunc);
+    if (!out || !(out << "probe") || !out.flush()) {
+      fs::remove(probe, ec);
+      throw TrainerError("model_dir = '" + dir + "': not writable");
+    }
+  }
+  fs::remove(probe, ec);
+}
+
+std::string model_file_name(const std::string& dataset_id, std::uint64_t seed, std::uint32_t version) {
+  const std::size_t at = dataset_id.rfind(':');
+  const std::string hash = at == std::string::npos ? dataset_id : dataset_id.substr(at + 1);
+  return "ddcnet_" + hash + "_s" + std::to_string(seed) + "_v" + std::to_string(version) + ".model";
+}
+
+}  // namespace ddc::trainer

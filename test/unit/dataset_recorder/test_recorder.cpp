@@ -1,0 +1,206 @@
+// Recorder: session directories, per-topic CSVs, stream.csv and metadata; write errors.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "ddc/dataset_recorder/recorder.hpp"
+#include "ddc/ddcnet/stream.hpp"
+#include "recorder_test_util.hpp"
+
+namespace ddc::dataset_recorder {
+namespace {
+
+using test::ScratchDir;
+
+constexpr std::int64_t kStartNs = 1'797'397'800'000'000'000;  // 2026-12-16T05:10:00Z
+constexpr std::int64_t kPeriodNs = 200'000'000;
+
+RecorderOptions options(const std::string& root) {
+  RecorderOptions o;
+  o.root_dir = root;
+  o.session_prefix = "run_";
+  o.source = "plant_sim";
+  o.recorder_parameters = {{"root_dir", root}};
+  return o;
+}
+
+/// Feeds @p ticks control ticks from @p t0: per tick 10 vehicle states, 2 joint states,
+/// a status and a command; ticks in [invalid_from, invalid_to) have an invalid vehicle state.
+void feed(Recorder& r, std::int64_t t0, int ticks, int invalid_from = -1, int invalid_to = -1) {
+  for (int k = 0; k < ticks; ++k) {
+    const std::int64_t t = t0 + k * kPeriodNs;
+    for (int i = 0; i < 10; ++i) {
+      VehicleStateSample v;
+      v.stamp_ns = t - (10 - i) * 20'000'000 + 1;
+      v.speed_kmh = 0.1 * k;
+      v.valid = !(k >= invalid_from && k < invalid_to);
+      r.on_vehicle_state(v.stamp_ns + 1000, v);
+    }
+    for (int i = 0; i < 2; ++i) {
+      JointStateSample j;
+      j.stamp_ns = t - (2 - i) * 10'000'000;
+      j.names = {"ankle_pitch", "knee"};
+      j.position_deg = {10.0 + k, 1.0};
+      j.velocity_dps = {0.5, 0.0};
+      j.position_from_muscles_deg = {10.5 + k, 1.1};
+      r.on_joint_state(j.stamp_ns + 1000, j);
+    }
+    ControllerStatusSample s;
+    s.stamp_ns = t - 1;
+    s.mode = "random";
+    s.target_kmh = 5;
+    s.predicted_kmh = {1, 2, 3};
+    r.on_controller_status(t, s);
+    JointCommandSample c;
+    c.stamp_ns = t;
+    c.names = {"ankle_pitch"};
+    c.position_deg = {20.0 + k};
+    r.on_joint_command(t + 1000, c);
+  }
+}
+
+TEST(Recorder, AnUnwritableRootDirFailsNamingThePath) {
+  ScratchDir dir("recorder_unwritable");
+  { std::ofstream(dir / "a_file") << "x"; }
+  const std::string root = dir / "a_file/datasets";
+  try {
+    Recorder r(options(root));
+    ADD_FAILURE() << "a root_dir under a regular file was accepted";
+  } catch (const RecorderError& e) {
+    EXPECT_NE(std::string(e.what()).find("root_dir = '" + root + "'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Recorder, RejectsABadSourceOrPrefix) {
+  ScratchDir dir("recorder_options");
+  RecorderOptions o = options(dir.path());
+  o.source = "simulator";
+  EXPECT_THROW(Recorder{o}, RecorderError);
+  o = options(dir.path());
+  o.session_prefix = "../escape";
+  EXPECT_THROW(Recorder{o}, RecorderError);
+}
+
+TEST(Recorder, WritesASessionWhoseFilesHoldEverySampleAndAReadableStream) {
+  ScratchDir dir("recorder_session");
+  Recorder r(options(dir.path()));
+  feed(r, kStartNs - 10 * kPeriodNs, 3);  // before start: remembered, not written
+  const std::string session = r.start(kStartNs);
+  EXPECT_EQ(session, dir / "run_20261216T051000Z");
+  feed(r, kStartNs + kPeriodNs, 30, 10, 13);
+  const RecorderStats during = r.stats();
+  EXPECT_TRUE(during.recording);
+  EXPECT_EQ(during.samples, 30u * (10 + 2 + 1 + 1));
+  EXPECT_EQ(during.stream_rows, 27u);
+  EXPECT_EQ(during.stream_skipped, 3u);
+  r.stop(kStartNs + 31 * kPeriodNs);
+  EXPECT_FALSE(r.recording());
+
+  EXPECT_EQ(read_csv(session + "/vehicle_state.csv").rows.size(), 300u);
+  EXPECT_EQ(read_csv(session + "/joint_state.csv").rows.size(), 60u);
+  EXPECT_EQ(read_csv(session + "/controller_status.csv").rows.size(), 30u);
+  EXPECT_EQ(read_csv(session + "/controller_target.csv").rows.size(), 0u);
+  const CsvTable commands = read_csv(session + "/joint_command.csv");
+  ASSERT_EQ(commands.rows.size(), 30u);
+  EXPECT_EQ(commands.rows[0], (std::vector<std::string>{std::to_string(kStartNs + kPeriodNs + 1000),
+                                                        std::to_string(kStartNs + kPeriodNs), "ankle_pitch", "20"}));
+  const CsvTable joints = read_csv(session + "/joint_state.csv");
+  EXPECT_EQ(joints.rows[0][2], "ankle_pitch;knee");
+  EXPECT_EQ(joints.rows[0][3], "10;1");
+
+  const std::vector<ddcnet::StreamRow> stream = ddcnet::read_stream_csv(session + "/stream.csv");
+  ASSERT_EQ(stream.size(), 27u);
+  EXPECT_DOUBLE_EQ(stream[0].time_s, 0.2) << "time since the session start";
+  EXPECT_EQ(stream[0].command_deg, 20.0);
+  EXPECT_EQ(stream[0].joint_angle_deg, 10.0);
+  EXPECT_EQ(stream[0].target_kmh, 5.0);
+  EXPECT_EQ(stream[0].acceleration_mps2, 0.0) << "the first row of a session has no difference";
+  EXPECT_NEAR(stream[1].acceleration_mps2, 0.1 / 0.2 / 3.6, 1e-12);
+  EXPECT_EQ(stream[10].joint_angle_deg, 23.0) << "ticks 10-12 were skipped (invalid vehicle state)";
+  EXPECT_EQ(stream[10].acceleration_mps2, 0.0) << "differences restart after the skipped ticks";
+
+  const SessionMetadata m = read_metadata(session + "/metadata.yaml");
+  EXPECT_EQ(m.state, "stopped");
+  EXPECT_EQ(m.session, "run_20261216T051000Z");
+  EXPECT_EQ(m.start_time_ns, kStartNs);
+  EXPECT_EQ(m.end_time_ns, kStartNs + 31 * kPeriodNs);
+  EXPECT_EQ(m.stream_rows, 27u);
+  ASSERT_EQ(m.topics.size(), kTopicCount);
+  EXPECT_EQ(m.topics[0].topic, "vehicle/state");
+  EXPECT_EQ(m.topics[0].count, 300u);
+  EXPECT_EQ(m.recorder_parameters, (NamedValues{{"root_dir", dir.path()}}));
+  EXPECT_EQ(m.stream_skipped[1], (std::pair<std::string, std::string>{"invalid_vehicle_state", "3"}));
+}
+
+TEST(Recorder, NeverOverwritesAnExistingSessionAndSplitsIntoANewOne) {
+  ScratchDir dir("recorder_names");
+  Recorder r(options(dir.path()));
+  const std::string first = r.start(kStartNs);
+  feed(r, kStartNs + kPeriodNs, 2);
+  const std::string second = r.split(kStartNs + 3 * kPeriodNs);  // same second
+  EXPECT_EQ(first, dir / "run_20261216T051000Z");
+  EXPECT_EQ(second, dir / "run_20261216T051000Z-2");
+  feed(r, kStartNs + 4 * kPeriodNs, 3);
+  r.stop(kStartNs + 8 * kPeriodNs);
+  EXPECT_EQ(read_csv(first + "/joint_command.csv").rows.size(), 2u);
+  EXPECT_EQ(read_csv(second + "/joint_command.csv").rows.size(), 3u);
+  EXPECT_EQ(read_metadata(first + "/metadata.yaml").state, "stopped");
+  EXPECT_EQ(read_metadata(second + "/metadata.yaml").stream_rows, 3u);
+  EXPECT_THROW(r.split(kStartNs), RecorderError) << "split while stopped";
+  r.start(kStartNs);
+  EXPECT_THROW(r.start(kStartNs), RecorderError) << "start while recording";
+}
+
+TEST(Recorder, RewritesTheMetadataEveryMetadataPeriod) {
+  ScratchDir dir("recorder_metadata_period");
+  RecorderOptions o = options(dir.path());
+  o.metadata_period_s = 1.0;
+  Recorder r(o);
+  const std::string session = r.start(kStartNs);
+  feed(r, kStartNs + kPeriodNs, 3);
+  r.tick(kStartNs + 900'000'000);
+  EXPECT_EQ(read_metadata(session + "/metadata.yaml").stream_rows, 0u) << "rewritten before its period";
+  r.tick(kStartNs + 1'000'000'000);
+  const SessionMetadata m = read_metadata(session + "/metadata.yaml");
+  EXPECT_EQ(m.state, "recording");
+  EXPECT_EQ(m.stream_rows, 3u);
+  EXPECT_EQ(m.end_time_ns, kStartNs + 1'000'000'000);
+}
+
+TEST(Recorder, AWriteErrorClosesTheSessionCleanlyAndIsReported) {
+  ScratchDir dir("recorder_full");
+  Recorder r(options(dir.path()));
+  std::vector<std::string> failures;
+  r.set_failure_handler([&](const std::string& reason) { failures.push_back(reason); });
+  const std::string session = r.start(kStartNs);
+  {
+    test::FileSizeLimit limit(20'000);  // vehicle_state.csv reaches it first
+    for (int k = 0; k < 100 && r.recording(); ++k) feed(r, kStartNs + (k + 1) * kPeriodNs, 1);
+  }
+  ASSERT_EQ(failures.size(), 1u) << "the failure was not reported exactly once";
+  EXPECT_NE(failures[0].find(session + "/vehicle_state.csv: write failed"), std::string::npos) << failures[0];
+  EXPECT_FALSE(r.recording());
+  const RecorderStats s = r.stats();
+  EXPECT_EQ(s.errors, 1u);
+  EXPECT_EQ(s.session_dir, "");
+  const SessionMetadata m = read_metadata(session + "/metadata.yaml");
+  EXPECT_EQ(m.state, "failed");
+  EXPECT_EQ(m.last_error, failures[0]);
+  // Every file stays readable: at most a torn last line.
+  const CsvTable vehicle = read_csv(session + "/vehicle_state.csv");
+  EXPECT_GT(vehicle.rows.size(), 0u);
+  EXPECT_NO_THROW(ddcnet::read_stream_csv(session + "/stream.csv"));
+  // Samples after the failure go nowhere; a new session works.
+  feed(r, kStartNs + 200 * kPeriodNs, 1);
+  const std::string next = r.start(kStartNs + 201 * kPeriodNs);
+  EXPECT_NE(next, session);
+}
+
+TEST(Recorder, NamesSessionsByUtcTime) {
+  EXPECT_EQ(session_name("", 0), "19700101T000000Z");
+  EXPECT_EQ(session_name("x_", kStartNs + 999'999'999), "x_20261216T051000Z");
+}
+
+}  // namespace
+}  // namespace ddc::dataset_recorder
