@@ -47,9 +47,14 @@ struct ContextOptions {
   /// Participant name shown in discovery (e.g. the process's main node name).
   std::string name = "ddc";
   Transport transport = Transport::Default;
-  /// Fast DDS data-sharing between processes on one host (DataSharing AUTO). Turn it off to
-  /// measure a transport: it bypasses the configured one for plain types.
-  bool data_sharing = true;
+  /// Fast DDS data-sharing between processes on one host (DataSharing AUTO for plain types).
+  /// Off by default: in Debian's Fast DDS 2.9.1 a keep-last writer publishing faster than a
+  /// data-sharing reader drains (plant_sim's 1 kHz `clock` at 100x real time, depth 1) overwrote
+  /// the sample under the reader and crashed it (SIGSEGV in DataSharingListener::process_new_data,
+  /// 3 runs of 3). Without it, same-host traffic goes over the shared-memory or UDP transport,
+  /// which copies but never hands a reader memory the writer can reuse. Also, when on, it
+  /// bypasses the configured transport for plain types.
+  bool data_sharing = false;
   /// Period of the participant announcements; the Fast DDS default of 3 s makes a lost initial
   /// announcement cost ~3 s of discovery.
   std::chrono::milliseconds announcement_period{1000};
