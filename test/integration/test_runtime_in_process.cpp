@@ -187,6 +187,24 @@ TEST(RuntimeInProcess, SimTimeTimersFireWhenTheClockPassesTheirDeadline) {
   EXPECT_EQ(node->ticks(), 2) << "the next deadline is 0.4 s";
   ASSERT_TRUE(advance_to(400'000'000));
   EXPECT_EQ(node->ticks(), 3);
+
+  // A slightly older sample (best-effort reordering) is ignored.
+  rosgraph_msgs::msg::Clock older;
+  older.clock(core::to_time_msg(390'000'000));
+  for (int i = 0; i < 20; ++i) {
+    clock.publish(older);
+    std::this_thread::sleep_for(5ms);
+  }
+  EXPECT_EQ(node->now_ns(), 400'000'000) << "a 10 ms older sample is reordering, not a restart";
+  // A restarted simulation: the node follows the clock back and the timer restarts from there.
+  ASSERT_TRUE(advance_to(10'000'000'000));
+  EXPECT_EQ(node->ticks(), 4);
+  ASSERT_TRUE(advance_to(1'000'000'000)) << "a jump back of 9 s is followed";
+  EXPECT_EQ(node->ticks(), 4);
+  ASSERT_TRUE(advance_to(1'050'000'000));
+  EXPECT_EQ(node->ticks(), 4) << "next deadline: 1 s + one period";
+  ASSERT_TRUE(advance_to(1'100'000'000));
+  EXPECT_EQ(node->ticks(), 5) << "the timer runs again after the restart";
 }
 
 TEST(RuntimeInProcess, FailedTransitionIsPublishedWithItsReasonAndRepliedToTheClient) {

@@ -96,7 +96,9 @@ Faults SafetySupervisor::conditions(double now_s) {
   const auto stale = [now_s](Stream& s, double timeout_s) {
     if (!s.fresh_s) return true;
     s.age_s = now_s - *s.fresh_s;
-    return s.age_s > timeout_s;
+    // A negative age means the node clock went back (a restarted simulation, a wall clock
+    // stepped back): how old the sample is cannot be known, so it is stale.
+    return s.age_s > timeout_s || s.age_s < 0;
   };
   if (stale(vehicle_, params_.stale_timeout_s)) f.set(Fault::kVehicleStateStale);
   if (!vehicle_valid_) f.set(Fault::kVehicleStateInvalid);

@@ -95,6 +95,23 @@ TEST(SafetySupervisor, StaleVehicleStateReleasesOnlyAfterTheTimeout) {
       << s.describe(s.faults());
 }
 
+TEST(SafetySupervisor, AClockThatGoesBackMakesEarlierSamplesStale) {
+  // A restarted simulation: node time goes from 101 s back to 2 s. The samples seen at 100 s
+  // cannot vouch for anything now, so the supervisor releases instead of waiting 98 s.
+  SafetySupervisor s(params());
+  s.start();
+  feed(s, 100.0);
+  ASSERT_EQ(s.rearm(100.0), std::nullopt);
+  EXPECT_FALSE(s.evaluate(100.1).released);
+  const auto events = s.evaluate(2.0);
+  EXPECT_TRUE(events.released);
+  EXPECT_TRUE(events.raised.has(Fault::kVehicleStateStale));
+  EXPECT_TRUE(events.raised.has(Fault::kJointStateStale));
+  EXPECT_NE(s.rearm(2.0), std::nullopt) << "no fresh data since the jump";
+  feed(s, 2.1);
+  EXPECT_EQ(s.rearm(2.1), std::nullopt) << "fresh data after the jump";
+}
+
 TEST(SafetySupervisor, StaleJointStateReleases) {
   SafetySupervisor s = armed_at_one_second();
   s.on_vehicle_state(1.51, 1.51, true);

@@ -163,6 +163,13 @@ void Executor::advance_sim_time(std::int64_t now_ns) {
   }
 }
 
+void Executor::reset_sim_time(std::int64_t now_ns) {
+  std::lock_guard lock(mutex_);
+  for (const auto& t : timers_) {
+    if (t->sim) t->next_ns = now_ns + t->period.count();
+  }
+}
+
 void Executor::set_error_handler(std::function<void(const std::string&)> handler) {
   std::lock_guard lock(mutex_);
   on_error_ = std::move(handler);

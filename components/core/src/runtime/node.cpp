@@ -87,8 +87,19 @@ Node::Node(std::shared_ptr<Context> context, NodeOptions options)
         context_, dds_topic_name("clock"), qos::kClock,
         [this](const rosgraph_msgs::msg::Clock& c) {
           const std::int64_t t = from_time_msg(c.clock());
-          // Sim time only moves forward; an older sample (reordering, a restarted sim) is ignored.
-          if (t <= sim_now_ns_.load()) return;
+          const std::int64_t now = sim_now_ns_.load();
+          if (t <= now) {
+            // A slightly older sample (best-effort reordering) is ignored; a jump back by more
+            // than kSimTimeResetThreshold is a restarted simulation: follow it, and restart the
+            // sim timers from there (else they would wait for the old time to come round again).
+            if (now - t < std::chrono::nanoseconds(kSimTimeResetThreshold).count()) return;
+            logger_.warn("sim time jumped back from " + std::to_string(static_cast<double>(now) * 1e-9) +
+                         " s to " + std::to_string(static_cast<double>(t) * 1e-9) +
+                         " s (simulation restarted): sim timers restart");
+            sim_now_ns_.store(t);
+            executor_.reset_sim_time(t);
+            return;
+          }
           sim_now_ns_.store(t);
           executor_.advance_sim_time(t);
         },

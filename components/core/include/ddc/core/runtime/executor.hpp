@@ -78,6 +78,9 @@ class Executor {
                                        std::function<void()> callback);
   /// Fires due sim timers; call on the executor thread when the sim time advances.
   void advance_sim_time(std::int64_t now_ns);
+  /// The sim time went back to @p now_ns (a restarted simulation): every sim timer's next
+  /// deadline becomes @p now_ns + its period, as if it had been created now.
+  void reset_sim_time(std::int64_t now_ns);
 
   /// Called with the text of an exception a task threw (default: ignored).
   void set_error_handler(std::function<void(const std::string&)> handler);

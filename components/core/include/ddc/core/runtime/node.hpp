@@ -101,6 +101,9 @@ class Node {
 
   /// How long a lifecycle transition requested through trigger() may take.
   static constexpr std::chrono::seconds kTransitionTimeout{30};
+  /// A `clock` sample this far behind the node's sim time is a restarted simulation (followed,
+  /// sim timers restarted); a less old one is a reordered sample (ignored).
+  static constexpr std::chrono::milliseconds kSimTimeResetThreshold{500};
 
   /// Creates the node's services and publishers and declares `use_sim_time`. The executor does
   /// not run until start() (make_node() calls it), so no callback reaches a half-built node.
@@ -189,7 +192,8 @@ class Node {
 
   // --- clock -------------------------------------------------------------------------------
   bool use_sim_time() const { return use_sim_time_; }
-  /// ns since the Unix epoch (wall), or the latest `clock` time (0 before the first sample).
+  /// ns since the Unix epoch (wall), or the latest `clock` time (0 before the first sample; it
+  /// goes back when the simulation restarts, see kSimTimeResetThreshold).
   std::int64_t now_ns() const;
   builtin_interfaces::msg::Time now() const;
 
