@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <charconv>
 #include <chrono>
 #include <condition_variable>
 #include <csignal>
@@ -48,6 +49,10 @@ constexpr const char* kUsage = R"(usage: ddcctl [--timeout S] [--spin-time S] CO
   lifecycle get NODE
   lifecycle set NODE TRANSITION           configure, activate, deactivate, cleanup, shutdown or an id
   lifecycle list NODE                     transitions available from the current state
+  service call SERVICE TYPE [key:=value]  call a node service; TYPE ddc_srvs/srv/Trigger (e.g.
+                                          controller/rearm, controller/e_stop), …/Record
+                                          (command:=start|stop|split) or …/Train
+                                          (dataset_path:=P seed:=S epochs:=E)
 Options: --timeout S  bound on discovery and each request (default 10)
          --spin-time S  how long list commands collect discovery (default 2)
 Environment: ROS_DOMAIN_ID, FASTRTPS_DEFAULT_PROFILES_FILE
@@ -439,6 +444,70 @@ void expect_args(const std::vector<std::string>& a, std::size_t n, const char* w
   if (a.size() != n) throw UsageError(std::string("usage: ddcctl ") + what);
 }
 
+/// `service call`: the node services of ddc_srvs with their fields as key:=value arguments.
+int service_call(Session& s, const std::string& service, const std::string& type,
+                 const std::vector<std::string>& args) {
+  const auto slash = service.rfind('/');
+  if (slash == std::string::npos || slash == 0 || slash + 1 == service.size()) {
+    throw UsageError("service '" + service + "': expected NODE/SERVICE, e.g. controller/rearm");
+  }
+  const std::string node = service.substr(0, slash), name = service.substr(slash + 1);
+  std::map<std::string, std::string> fields;
+  for (const std::string& a : args) {
+    const auto sep = a.find(":=");
+    if (sep == std::string::npos || sep == 0) throw UsageError("argument '" + a + "': expected key:=value");
+    fields[a.substr(0, sep)] = a.substr(sep + 2);
+  }
+  const auto take = [&](const std::string& key, const std::string& fallback) {
+    const auto it = fields.find(key);
+    if (it == fields.end()) return fallback;
+    std::string v = it->second;
+    fields.erase(it);
+    return v;
+  };
+  const auto number = [&](const std::string& key) -> std::uint64_t {
+    const std::string text = take(key, "0");
+    std::uint64_t value = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (ec != std::errc() || end != text.data() + text.size()) {
+      throw UsageError(key + ":=" + text + ": not a non-negative integer");
+    }
+    return value;
+  };
+  const auto no_leftovers = [&] {
+    if (!fields.empty()) throw UsageError("unknown field '" + fields.begin()->first + "' for " + type);
+  };
+  bool ok = false;
+  if (type == "ddc_srvs/srv/Trigger" || type == "Trigger") {
+    no_leftovers();
+    const auto r = s.call<srv::Trigger_Request, srv::Trigger_Response>(node, name);
+    std::cout << "success: " << (r.success() ? "true" : "false") << "\nmessage: '" << r.message() << "'\n";
+    ok = r.success();
+  } else if (type == "ddc_srvs/srv/Record" || type == "Record") {
+    srv::Record_Request request;
+    request.command(take("command", ""));
+    no_leftovers();
+    const auto r = s.call<srv::Record_Request, srv::Record_Response>(node, name, request);
+    std::cout << "success: " << (r.success() ? "true" : "false") << "\nreason: '" << r.reason()
+              << "'\nsession_dir: '" << r.session_dir() << "'\n";
+    ok = r.success();
+  } else if (type == "ddc_srvs/srv/Train" || type == "Train") {
+    srv::Train_Request request;
+    request.dataset_path(take("dataset_path", ""));
+    request.seed(number("seed"));
+    const std::uint64_t epochs = number("epochs");
+    if (epochs > UINT32_MAX) throw UsageError("epochs:=" + std::to_string(epochs) + ": too large");
+    request.epochs(static_cast<std::uint32_t>(epochs));
+    no_leftovers();
+    const auto r = s.call<srv::Train_Request, srv::Train_Response>(node, name, request);
+    std::cout << "accepted: " << (r.accepted() ? "true" : "false") << "\nreason: '" << r.reason() << "'\n";
+    ok = r.accepted();
+  } else {
+    throw UsageError("unknown service type '" + type + "' (ddc_srvs/srv/Trigger, Record or Train)");
+  }
+  return ok ? 0 : 1;
+}
+
 /// Removes `flag` (and, for @p with_value, its value) from @p args; returns the value or "".
 std::optional<std::string> take_flag(std::vector<std::string>& args, const std::string& flag, bool with_value) {
   for (auto it = args.begin(); it != args.end(); ++it) {
@@ -535,6 +604,11 @@ int run(Options options) {
       expect_args(rest, 1, "lifecycle list NODE");
       return lifecycle_list(s, rest[0]);
     }
+  }
+  if (group == "service" && verb == "call") {
+    if (rest.size() < 2) throw UsageError("usage: service call SERVICE TYPE [key:=value ...]");
+    Session s(options);
+    return service_call(s, rest[0], rest[1], std::vector<std::string>(rest.begin() + 2, rest.end()));
   }
   throw UsageError("unknown command '" + group + " " + verb + "'");
 }
