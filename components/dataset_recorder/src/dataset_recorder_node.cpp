@@ -8,6 +8,15 @@
 namespace ddc::dataset_recorder {
 namespace {
 
+/// Wall time [ns since the Unix epoch]: names sessions after when they were recorded, also
+/// under sim time.
+std::int64_t wall_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+
 using core::ParameterSpec;
 using RecordRequest = ddc_srvs::srv::Record_Request;
 using RecordResponse = ddc_srvs::srv::Record_Response;
@@ -129,7 +138,7 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_configure(State) {
 DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_activate(State) {
   if (auto_start_) {
     try {
-      const std::string dir = recorder_->start(now_ns());
+      const std::string dir = recorder_->start(now_ns(), wall_now_ns());
       failure_.reset();
       log().info("recording " + dir);
     } catch (const std::exception& e) {
@@ -222,7 +231,7 @@ RecordResponse DatasetRecorderNode::on_record(const RecordRequest& request) {
       if (recorder_->recording()) {
         return reply(request, false, "start: already recording", recorder_->stats().session_dir);
       }
-      const std::string dir = recorder_->start(now_ns());
+      const std::string dir = recorder_->start(now_ns(), wall_now_ns());
       failure_.reset();
       log().info("recording " + dir);
       report("recording");
@@ -236,7 +245,7 @@ RecordResponse DatasetRecorderNode::on_record(const RecordRequest& request) {
     }
     if (command == "split") {
       if (!recorder_->recording()) return reply(request, false, "split: no session is recording", "");
-      const std::string dir = recorder_->split(now_ns());
+      const std::string dir = recorder_->split(now_ns(), wall_now_ns());
       log().info("split: recording " + dir);
       report("split");
       return reply(request, true, "", dir);

@@ -82,11 +82,11 @@ Recorder::~Recorder() {
   }
 }
 
-std::string Recorder::start(std::int64_t now_ns) {
+std::string Recorder::start(std::int64_t now_ns, std::int64_t name_time_ns) {
   if (session_) throw RecorderError("a session is already recording: " + session_->dir);
   last_now_ns_ = now_ns;
   auto session = std::make_unique<Session>();
-  const std::string base = session_name(options_.session_prefix, now_ns);
+  const std::string base = session_name(options_.session_prefix, name_time_ns);
   for (int n = 1; n <= kMaxNameSuffix && session->dir.empty(); ++n) {
     const std::string name = n == 1 ? base : base + "-" + std::to_string(n);
     const std::string dir = (fs::path(options_.root_dir) / name).string();
@@ -144,10 +144,10 @@ void Recorder::stop(std::int64_t now_ns) {
   }
 }
 
-std::string Recorder::split(std::int64_t now_ns) {
+std::string Recorder::split(std::int64_t now_ns, std::int64_t name_time_ns) {
   if (!session_) throw RecorderError("split: no session is recording");
   stop(now_ns);
-  return start(now_ns);
+  return start(now_ns, name_time_ns);
 }
 
 template <class Sample>

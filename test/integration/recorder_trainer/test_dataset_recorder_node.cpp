@@ -167,8 +167,11 @@ TEST(DatasetRecorderNode, RecordsTheTopicsIntoASessionAndServesRecord) {
   ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
   EXPECT_TRUE(session_dirs(root.str()).empty()) << "a session before activate";
   ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
-  const std::string session = root / "it_19700101T001640Z";
-  ASSERT_TRUE(fs::is_directory(session)) << "auto_start made no session " << session;
+  const std::vector<std::string> started = session_dirs(root.str());
+  ASSERT_EQ(started.size(), 1u) << "auto_start made no session";
+  const std::string session = started.front();
+  // Named after the wall time (it_YYYYMMDDTHHMMSSZ), not the node's sim time near 1970.
+  EXPECT_TRUE(fs::path(session).filename().string().starts_with("it_20")) << session;
 
   Feeder feed(probe_context);
   ASSERT_TRUE(eventually([&] { return feed.matched(); }, test::kDiscoveryTimeout)) << "recorder topics not matched";
@@ -197,8 +200,11 @@ TEST(DatasetRecorderNode, RecordsTheTopicsIntoASessionAndServesRecord) {
   request.command("split");
   const RecordResponse split = record.call(request, 10s);
   ASSERT_TRUE(split.success()) << split.reason();
-  const std::string second_session = root / "it_19700101T001644Z";  // sim time 1004 s
+  const std::vector<std::string> after_split = session_dirs(root.str());
+  ASSERT_EQ(after_split.size(), 2u) << "split makes a new session, never overwrites";
+  const std::string second_session = after_split.front() == session ? after_split.back() : after_split.front();
   EXPECT_EQ(split.session_dir(), second_session);
+  EXPECT_NE(second_session, session);
   request.command("start");
   EXPECT_FALSE(record.call(request, 10s).success()) << "start while recording";
   request.command("rewind");

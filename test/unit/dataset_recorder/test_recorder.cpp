@@ -86,7 +86,7 @@ TEST(Recorder, WritesASessionWhoseFilesHoldEverySampleAndAReadableStream) {
   ScratchDir dir("recorder_session");
   Recorder r(options(dir.path()));
   feed(r, kStartNs - 10 * kPeriodNs, 3);  // before start: remembered, not written
-  const std::string session = r.start(kStartNs);
+  const std::string session = r.start(kStartNs, kStartNs);
   EXPECT_EQ(session, dir / "run_20261216T051000Z");
   feed(r, kStartNs + kPeriodNs, 30, 10, 13);
   const RecorderStats during = r.stats();
@@ -133,12 +133,19 @@ TEST(Recorder, WritesASessionWhoseFilesHoldEverySampleAndAReadableStream) {
   EXPECT_EQ(m.stream_skipped[1], (std::pair<std::string, std::string>{"invalid_vehicle_state", "3"}));
 }
 
+TEST(Recorder, NamesTheSessionAfterTheWallTimeNotTheNodeTime) {
+  // Under sim time the node clock reads seconds after 1970; the name says when it was recorded.
+  ScratchDir dir("recorder_wall_name");
+  Recorder r(options(dir.path()));
+  EXPECT_EQ(r.start(2'000'000'000, kStartNs), dir / "run_20261216T051000Z");
+}
+
 TEST(Recorder, NeverOverwritesAnExistingSessionAndSplitsIntoANewOne) {
   ScratchDir dir("recorder_names");
   Recorder r(options(dir.path()));
-  const std::string first = r.start(kStartNs);
+  const std::string first = r.start(kStartNs, kStartNs);
   feed(r, kStartNs + kPeriodNs, 2);
-  const std::string second = r.split(kStartNs + 3 * kPeriodNs);  // same second
+  const std::string second = r.split(kStartNs + 3 * kPeriodNs, kStartNs + 3 * kPeriodNs);  // same second
   EXPECT_EQ(first, dir / "run_20261216T051000Z");
   EXPECT_EQ(second, dir / "run_20261216T051000Z-2");
   feed(r, kStartNs + 4 * kPeriodNs, 3);
@@ -147,9 +154,9 @@ TEST(Recorder, NeverOverwritesAnExistingSessionAndSplitsIntoANewOne) {
   EXPECT_EQ(read_csv(second + "/joint_command.csv").rows.size(), 3u);
   EXPECT_EQ(read_metadata(first + "/metadata.yaml").state, "stopped");
   EXPECT_EQ(read_metadata(second + "/metadata.yaml").stream_rows, 3u);
-  EXPECT_THROW(r.split(kStartNs), RecorderError) << "split while stopped";
-  r.start(kStartNs);
-  EXPECT_THROW(r.start(kStartNs), RecorderError) << "start while recording";
+  EXPECT_THROW(r.split(kStartNs, kStartNs), RecorderError) << "split while stopped";
+  r.start(kStartNs, kStartNs);
+  EXPECT_THROW(r.start(kStartNs, kStartNs), RecorderError) << "start while recording";
 }
 
 TEST(Recorder, RewritesTheMetadataEveryMetadataPeriod) {
@@ -157,7 +164,7 @@ TEST(Recorder, RewritesTheMetadataEveryMetadataPeriod) {
   RecorderOptions o = options(dir.path());
   o.metadata_period_s = 1.0;
   Recorder r(o);
-  const std::string session = r.start(kStartNs);
+  const std::string session = r.start(kStartNs, kStartNs);
   feed(r, kStartNs + kPeriodNs, 3);
   r.tick(kStartNs + 900'000'000);
   EXPECT_EQ(read_metadata(session + "/metadata.yaml").stream_rows, 0u) << "rewritten before its period";
@@ -173,7 +180,7 @@ TEST(Recorder, AWriteErrorClosesTheSessionCleanlyAndIsReported) {
   Recorder r(options(dir.path()));
   std::vector<std::string> failures;
   r.set_failure_handler([&](const std::string& reason) { failures.push_back(reason); });
-  const std::string session = r.start(kStartNs);
+  const std::string session = r.start(kStartNs, kStartNs);
   {
     test::FileSizeLimit limit(20'000);  // vehicle_state.csv reaches it first
     for (int k = 0; k < 100 && r.recording(); ++k) feed(r, kStartNs + (k + 1) * kPeriodNs, 1);
@@ -193,7 +200,7 @@ TEST(Recorder, AWriteErrorClosesTheSessionCleanlyAndIsReported) {
   EXPECT_NO_THROW(ddcnet::read_stream_csv(session + "/stream.csv"));
   // Samples after the failure go nowhere; a new session works.
   feed(r, kStartNs + 200 * kPeriodNs, 1);
-  const std::string next = r.start(kStartNs + 201 * kPeriodNs);
+  const std::string next = r.start(kStartNs + 201 * kPeriodNs, kStartNs + 201 * kPeriodNs);
   EXPECT_NE(next, session);
 }
 

@@ -3,8 +3,9 @@
 /// The dataset recorder without DDS: session directories, per-topic CSVs, the stream CSV and
 /// metadata.yaml. The node feeds it samples and its clock; nothing here reads a clock.
 ///
-/// Session directory `<root_dir>/<prefix><YYYYMMDDTHHMMSSZ>` from the node time at start
-/// (sim time under use_sim_time), with "-2", "-3", … appended when that name exists: a
+/// Session directory `<root_dir>/<prefix><YYYYMMDDTHHMMSSZ>` from the wall time at start (the
+/// node passes it: under sim time the node clock starts near 1970, and a name should say when
+/// the data was recorded), with "-2", "-3", … appended when that name exists: a
 /// session never overwrites another. Inside: one CSV per topic (samples.hpp), `stream.csv`
 /// (ddcnet::StreamCsvWriter, one row per joint command: stream_row_builder.hpp) and
 /// `metadata.yaml` (metadata.hpp).
@@ -67,14 +68,15 @@ class Recorder {
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
-  /// Starts a session at node time @p now_ns; returns its directory.
+  /// Starts a session at node time @p now_ns, named after the wall time @p name_time_ns (ns since
+  /// the Unix epoch); returns its directory.
   /// @throws RecorderError when one is already recording or the directory/files cannot be made.
-  std::string start(std::int64_t now_ns);
+  std::string start(std::int64_t now_ns, std::int64_t name_time_ns);
   /// Closes the session (final metadata, state "stopped"). No-op when none is recording.
   /// @throws RecorderError when the final writes fail (the session is closed anyway).
   void stop(std::int64_t now_ns);
   /// stop() then start(); returns the new directory. @throws RecorderError when not recording.
-  std::string split(std::int64_t now_ns);
+  std::string split(std::int64_t now_ns, std::int64_t name_time_ns);
   bool recording() const { return session_ != nullptr; }
 
   // Samples, with the node time they arrived at. Always update the stream state; written
