@@ -64,3 +64,4 @@ controller:
         prediction_lag_ticks: 1  # residual against the 1-step-ahead prediction
         ki_per_s: 0.0          # 1/s; integral on the tracking error, 0 = off
         max_integral_kmh: 2.0  # km/h
+        integrate_within_fraction: 0.0  # 1; integrate only within this fraction of the target (anti-windup during the rise), 0 = always

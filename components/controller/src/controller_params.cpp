@@ -173,6 +173,9 @@ ControllerParams controller_params(Target store) {
   offset.max_integral_kmh = declare_double(store, "ddc.offset.max_integral_kmh",
                                            offset.max_integral_kmh, 0.0, 60.0,
                                            "bound of the integral term [km/h]");
+  offset.integrate_within_fraction = declare_double(
+      store, "ddc.offset.integrate_within_fraction", offset.integrate_within_fraction, 0.0, 10.0,
+      "integrate only while |target - v| <= this fraction of the target; 0 = always");
   p.ddc.nominal_period_s = period_s;
 
   if (!(p.u_min_deg < p.u_max_deg)) {

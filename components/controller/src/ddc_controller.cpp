@@ -21,7 +21,7 @@ std::optional<ddcnet::OffsetEstimator> make_offset(const DdcParams& params) {
 
 }  // namespace
 
-const ddcnet::Model& DdcController::checked(const ddcnet::Model& model, std::string_view what) {
+const ddcnet::Ensemble& DdcController::checked(const ddcnet::Ensemble& model, std::string_view what) {
   const ddcnet::NetworkShape& shape = model.shape();
   const int expected_state = shape.state_layout.state_dim();
   if (shape.state_dim != expected_state || shape.command_dim != 1 || shape.output_dim != 1) {
@@ -37,6 +37,9 @@ const ddcnet::Model& DdcController::checked(const ddcnet::Model& model, std::str
 }
 
 DdcController::DdcController(const ddcnet::Model& model, const DdcParams& params)
+    : DdcController(ddcnet::Ensemble(model), params) {}
+
+DdcController::DdcController(const ddcnet::Ensemble& model, const DdcParams& params)
     : model_(checked(model, "model")),
       params_(params),
       optimizer_(model_, params_.optimizer),
@@ -59,7 +62,9 @@ void DdcController::reset() {
   solution_.valid = false;
 }
 
-void DdcController::set_model(const ddcnet::Model& model) {
+void DdcController::set_model(const ddcnet::Model& model) { set_model(ddcnet::Ensemble(model)); }
+
+void DdcController::set_model(const ddcnet::Ensemble& model) {
   optimizer_.set_model(checked(model, "new model"));
   const bool same_layout = model.shape().state_layout == model_.shape().state_layout;
   model_ = model;

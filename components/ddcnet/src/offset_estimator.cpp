@@ -27,6 +27,8 @@ void OffsetParams::validate() const {
   if (!(std::isfinite(ki_per_s) && ki_per_s >= 0)) fail("ki_per_s", ki_per_s, ">= 0");
   if (!(std::isfinite(max_integral_kmh) && max_integral_kmh >= 0))
     fail("max_integral_kmh", max_integral_kmh, ">= 0");
+  if (!(std::isfinite(integrate_within_fraction) && integrate_within_fraction >= 0))
+    fail("integrate_within_fraction", integrate_within_fraction, ">= 0");
 }
 
 OffsetEstimator::OffsetEstimator(const OffsetParams& params) : params_(params) {
@@ -54,7 +56,10 @@ double OffsetEstimator::update(double measured_kmh, double target_kmh, double dt
     disturbance_kmh_ =
         std::clamp(disturbance_kmh_, -params_.max_offset_kmh, params_.max_offset_kmh);
   }
-  if (params_.ki_per_s > 0) {
+  const double error_kmh = target_kmh - measured_kmh;
+  const bool near_target = params_.integrate_within_fraction <= 0 ||
+                           std::abs(error_kmh) <= params_.integrate_within_fraction * std::abs(target_kmh);
+  if (params_.ki_per_s > 0 && near_target) {
     integral_kmh_ += params_.ki_per_s * (target_kmh - measured_kmh) * dt_s;
     integral_kmh_ = std::clamp(integral_kmh_, -params_.max_integral_kmh, params_.max_integral_kmh);
   }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "ddc/controller/ddc_controller.hpp"
+#include "ddc/ddcnet/ensemble.hpp"
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/optimizer.hpp"
 
@@ -123,6 +124,32 @@ TEST(DdcController, MatchesTheOptimizerDrivenDirectlyTickAfterTick) {
     EXPECT_EQ(u, direct.commands_deg[0]) << "tick " << k;
     EXPECT_EQ(controller.last_solution().loss, direct.loss) << "tick " << k;
   }
+}
+
+TEST(DdcController, AnEnsembleOfOneIsTheSingleModelBitForBit) {
+  const ddcnet::Model model = make_model(2);
+  DdcController single(model, ddc_params());
+  DdcController ensemble(ddcnet::Ensemble(model), ddc_params());
+  EXPECT_EQ(ensemble.ensemble_size(), 1);
+  const std::vector<double> target{5.0};
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(single.step(context(k * kPeriodS, target)), ensemble.step(context(k * kPeriodS, target)));
+    EXPECT_EQ(single.last_solution().loss, ensemble.last_solution().loss);
+  }
+}
+
+TEST(DdcController, AnEnsemblePredictsTheMeanOfItsMembers) {
+  const ddcnet::Model a = make_model(3), b = make_model(4);
+  DdcController controller(ddcnet::Ensemble(std::vector<ddcnet::Model>{a, b}), ddc_params());
+  EXPECT_EQ(controller.ensemble_size(), 2);
+  controller.step(context(0.0, {8.0}));
+  const DdcController::Solution& s = controller.last_solution();
+  const std::vector<double> state{kState.speed_kmh, kState.accel_mps2, kState.ankle_deg, kState.ankle_vel_dps};
+  const std::vector<double> pa = predict(a, state, s.commands_deg), pb = predict(b, state, s.commands_deg);
+  std::vector<double> mean(pa.size());
+  for (std::size_t i = 0; i < mean.size(); ++i) mean[i] = 0.5 * (pa[i] + pb[i]);
+  EXPECT_LT(max_abs_difference(s.predicted_kmh, mean), kPredictionToleranceKmh);
+  EXPECT_GT(max_abs_difference(pa, pb), 0.01) << "the members differ, so the mean is a real test";
 }
 
 TEST(DdcController, HoldsTheLastTargetOfAProfileShorterThanTheHorizon) {

@@ -114,6 +114,26 @@ TEST(OffsetEstimator, IntegralActsOnTheTrackingErrorAndIsClamped) {
   EXPECT_EQ(estimator.offset_kmh(), 0.0);
 }
 
+TEST(OffsetEstimator, ConditionalIntegrationIgnoresTheRiseFromRest) {
+  OffsetParams p = filter_only();
+  p.ki_per_s = 0.5;
+  p.max_integral_kmh = 2.0;
+  p.integrate_within_fraction = 0.2;  // integrate only within ±2 km/h of a 10 km/h target
+  OffsetEstimator estimator(p);
+  // From rest to 7 km/h: 3..10 km/h of error, outside the band, charges nothing.
+  for (double v : {0.0, 2.0, 4.0, 7.0}) EXPECT_EQ(estimator.update(v, 10.0, kDt), 0.0) << v;
+  // At 8.5 km/h (1.5 km/h error, inside): ki · 1.5 · dt = 0.15 per tick.
+  EXPECT_DOUBLE_EQ(estimator.update(8.5, 10.0, kDt), -0.15);
+  EXPECT_DOUBLE_EQ(estimator.update(8.5, 10.0, kDt), -0.3);
+  // An overshoot far out of the band holds the integral where it is.
+  EXPECT_DOUBLE_EQ(estimator.update(13.0, 10.0, kDt), -0.3);
+  // Without the band, the same rise would have wound the integral up to its bound.
+  p.integrate_within_fraction = 0;
+  OffsetEstimator always(p);
+  for (double v : {0.0, 2.0, 4.0, 7.0}) always.update(v, 10.0, kDt);
+  EXPECT_EQ(always.integral_kmh(), 2.0);
+}
+
 TEST(OffsetEstimator, RejectsBadParametersAndInput) {
   OffsetParams p;
   p.time_constant_s = 0;

@@ -10,6 +10,7 @@
 
 #include "ddc/control/controller.hpp"
 #include "ddc/control/tick_interval.hpp"
+#include "ddc/ddcnet/ensemble.hpp"
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/offset_estimator.hpp"
 #include "ddc/ddcnet/optimizer.hpp"
@@ -56,6 +57,9 @@ class DdcController final : public control::Controller {
   /// @throws control::ControlError if the model's shape does not fit (see above);
   ///         ddcnet::DdcNetError for bad optimizer or offset parameters.
   DdcController(const ddcnet::Model& model, const DdcParams& params);
+  /// Beyond the paper: the optimizer uses the mean prediction of an ensemble (PETS style,
+  /// ddcnet::Ensemble); a one-member ensemble is exactly the single model.
+  DdcController(const ddcnet::Ensemble& ensemble, const DdcParams& params);
 
   std::string_view name() const override { return "ddc"; }
   /// Next step() is a first step again: random constant fill with the optimizer's generator
@@ -70,6 +74,10 @@ class DdcController final : public control::Controller {
   /// horizon is unchanged (and the history when the state layout is). @throws
   /// control::ControlError (and keeps the old model) if the shape does not fit.
   void set_model(const ddcnet::Model& model);
+  /// As set_model(Model), for an ensemble.
+  void set_model(const ddcnet::Ensemble& ensemble);
+  /// Members of the model in use (1 = a single network).
+  int ensemble_size() const { return model_.size(); }
 
   const Solution& last_solution() const { return solution_; }
   /// N of the current model [ticks].
@@ -79,13 +87,13 @@ class DdcController final : public control::Controller {
 
  private:
   /// @p model if this controller can drive it; else throws control::ControlError.
-  static const ddcnet::Model& checked(const ddcnet::Model& model, std::string_view what);
+  static const ddcnet::Ensemble& checked(const ddcnet::Ensemble& model, std::string_view what);
   /// ctx.target_kmh as the optimizer wants it: 1 value, or exactly horizon() values.
   std::span<const double> target_profile(std::span<const double> target_kmh);
 
   // The current model and the params are kept so reset() can rebuild the optimizer: its own
   // reset() forgets the warm start but does not restart the generator.
-  ddcnet::Model model_;
+  ddcnet::Ensemble model_;  // one member = the paper's single model
   DdcParams params_;
   ddcnet::DdcOptimizer optimizer_;
   ddcnet::StateHistory history_;

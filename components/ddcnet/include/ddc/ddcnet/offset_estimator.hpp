@@ -9,6 +9,7 @@
 ///   r_t = v_t − ŝ_t,  ŝ_t = the prediction of v_t the solve at tick t−k made (k-step residual)
 ///   d_t = clamp(d_{t−1} + dt/(τ + dt) · (r_t − d_{t−1}), ±d_max)    first-order filter
 ///   i_t = clamp(i_{t−1} + k_i · (v*_t − v_t) · dt, ±i_max)          optional integral
+///         (only while |v*_t − v_t| ≤ integrate_within_fraction · |v*_t| when that is > 0)
 ///   offset_t = d_t − i_t
 /// d converges to a constant model bias b (the model predicts b too low → d = b, the optimizer
 /// then makes ŝ + b = v*). The filter is itself an integral of the corrected residual
@@ -31,6 +32,10 @@ struct OffsetParams {
   int prediction_lag_ticks = 1;   ///< k: residual against the k-step prediction (≥ 1)
   double ki_per_s = 0;            ///< k_i of the integral on v* − v [1/s] (≥ 0; 0 = off)
   double max_integral_kmh = 2.0;  ///< i_max: |i| ≤ i_max [km/h] (≥ 0)
+  /// Conditional integration (anti-windup during the rise): the integral moves only while
+  /// |v* − v| ≤ this fraction of |v*|, so the seconds from rest to near the target do not
+  /// charge it; 0 = always integrate (≥ 0).
+  double integrate_within_fraction = 0;
   /// Throws DdcNetError "offset: <name> = <value>: must be ...".
   void validate() const;
 };
