@@ -18,3 +18,7 @@ ddc_configs:
   paper:                              # the faithful method
     experiment: experiment.yaml
     controller: controller.yaml
+  best:                               # beyond the paper: config/ddc_best.yaml over the same files
+    experiment: experiment.yaml
+    controller: controller.yaml
+    overlay: ddc_best.yaml

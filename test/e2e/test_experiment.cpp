@@ -17,6 +17,7 @@
 
 #include "ddc/control/metrics.hpp"
 #include "ddc/controller/controller_params.hpp"
+#include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/stream.hpp"
 #include "ddc/experiment/plant_setup.hpp"
 #include "ddc/experiment/results.hpp"
@@ -334,6 +335,27 @@ TEST(Experiment, ScheduledExplorationFollowsTheScheduleAndStoresItsCoverage) {
   EXPECT_EQ(YAML::LoadFile((dir / "p" / "exploration_coverage.yaml").string())["exploration_mode"].as<std::string>(),
             "random");
   EXPECT_NE(slurp((dir / "s" / "exploration.csv").string()), slurp((dir / "p" / "exploration.csv").string()));
+}
+
+TEST(Experiment, OverlayReplacesProtocolAndControllerKeysAndRejectsUnknownOnes) {
+  const Scratch scratch("overlay");
+  const fs::path& dir = scratch.path();
+  const std::string common = "run --no-plots --epochs 1 --seed 2";
+  const Outcome best = run(common + " --overlay " DDC_CONFIG_DIR "/ddc_best.yaml --out " + (dir / "b").string(), dir);
+  ASSERT_EQ(best.status, 0) << best.err;
+  EXPECT_EQ(YAML::LoadFile((dir / "b" / "exploration_coverage.yaml").string())["exploration_mode"].as<std::string>(),
+            "scheduled")
+      << "the overlay's ddc_experiment entries apply";
+  const auto model = ddc::ddcnet::load_model((dir / "b" / "model.ddcnet").string());
+  EXPECT_EQ(model.shape().state_layout.past_commands, 5) << "K from the overlay";
+  EXPECT_EQ(model.shape().output_mode, ddc::ddcnet::OutputMode::kDelta);
+
+  const std::string bad = (dir / "bad.yaml").string();
+  std::ofstream(bad) << "controller:\n  ros__parameters:\n    ddc:\n      offset_corection: true\n";
+  const Outcome o = run(common + " --overlay " + bad + " --out " + (dir / "x").string(), dir);
+  EXPECT_NE(o.status, 0);
+  EXPECT_NE(o.err.find(bad), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("ddc.offset_corection"), std::string::npos) << o.err;
 }
 
 TEST(Family, RunsEveryPlantSeedAndConfigWithRowsThatMatchASingleRun) {

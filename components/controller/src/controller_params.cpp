@@ -271,9 +271,14 @@ ControllerNodeParams controller_node_params_from(const core::ParameterStore& sto
   return node_params(Target::read(store));
 }
 
-ControllerParams load_controller_params(const std::string& path) {
+ControllerParams load_controller_params(const std::string& path, const std::vector<std::string>& overlays) {
   core::ParameterStore store(kControllerNodeName);
-  store.set_overrides(core::load_parameter_file(path, kControllerNodeName));
+  std::vector<core::ParameterOverride> overrides = core::load_parameter_file(path, kControllerNodeName);
+  for (const std::string& overlay : overlays) {
+    std::vector<core::ParameterOverride> more = core::load_parameter_file(overlay, kControllerNodeName);
+    overrides.insert(overrides.end(), more.begin(), more.end());
+  }
+  store.set_overrides(std::move(overrides));
   ControllerParams params = declare_controller_params(store);
   // The node's own keys live in the same file; they are checked here too but not returned.
   node_params(Target::declare(store));

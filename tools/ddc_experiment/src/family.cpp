@@ -14,6 +14,7 @@
 #include "ddc/control/pid1.hpp"
 #include "ddc/control/pid2.hpp"
 #include "ddc/experiment/atomic_file.hpp"
+#include "ddc/experiment/cli.hpp"
 #include "ddc/experiment/plant_setup.hpp"
 #include "ddc/experiment/tune_pid.hpp"
 
@@ -45,10 +46,11 @@ std::string required_string(const YAML::Node& node, const std::string& key, cons
 
 ExperimentSetup make_setup(const std::string& plant_path, const std::string& controller_path,
                            const std::string& experiment_path, const std::string& table_path,
-                           std::uint64_t seed) {
-  ExperimentConfig config = load_experiment_config(experiment_path);
+                           std::uint64_t seed, const std::vector<std::string>& overlays = {}) {
+  ExperimentConfig config = load_experiment_config_with(experiment_path, overlays);
   config.seed = seed;
-  return ExperimentSetup{load_plant_file(plant_path), controller::load_controller_params(controller_path),
+  return ExperimentSetup{load_plant_file(plant_path),
+                         controller::load_controller_params(controller_path, overlays),
                          std::move(config), muscle::JointMuscleTable::load(table_path)};
 }
 
@@ -111,8 +113,13 @@ FamilySpec load_family_spec(const std::string& path) {
   for (const auto& entry : ddc) {
     const std::string name = entry.first.as<std::string>();
     const std::string where = path + ": ddc_configs." + name;
-    spec.ddc_configs.push_back({name, resolve(dir, required_string(entry.second, "experiment", where)),
-                                resolve(dir, required_string(entry.second, "controller", where))});
+    DdcConfig config{name, resolve(dir, required_string(entry.second, "experiment", where)),
+                     resolve(dir, required_string(entry.second, "controller", where)), {}};
+    if (const YAML::Node overlay = entry.second["overlay"]) {
+      if (!overlay.IsScalar()) throw std::runtime_error(where + ".overlay: must be a file name");
+      config.overlays.push_back(resolve(dir, overlay.as<std::string>()));
+    }
+    spec.ddc_configs.push_back(std::move(config));
   }
   return spec;
 }
@@ -143,7 +150,8 @@ FamilyResult run_family(const FamilySpec& spec, const std::string& out_dir, cons
       }
       for (const DdcConfig& config : spec.ddc_configs) {
         const ExperimentSetup ddc_setup = make_setup(plant_path, config.controller_path,
-                                                     config.experiment_path, spec.table_path, seed);
+                                                     config.experiment_path, spec.table_path, seed,
+                                                     config.overlays);
         const fs::path run_dir = out / plant_name / (config.name + "_seed" + std::to_string(seed));
         fs::create_directories(run_dir);
         ExperimentResult run = run_experiment(ddc_setup, run_dir.string());

@@ -6,6 +6,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "ddc/control/pid1.hpp"
 #include "ddc/control/pid2.hpp"
@@ -67,10 +68,12 @@ void declare_controller_node_parameters(core::ParameterStore& store);
 /// unknown mode, target_kmh above target_max_kmh, an empty joint_name).
 ControllerNodeParams controller_node_params_from(const core::ParameterStore& store);
 
-/// Reads the `controller` node's entries of a ROS 2-format parameter file. The node-only keys
+/// Reads the `controller` node's entries of a ROS 2-format parameter file, then those of each
+/// @p overlays file in order (a later value of a key wins; e.g. config/ddc_best.yaml). The node-only keys
 /// are checked too (so a typo there is caught) but not returned.
 /// @throws core::ParameterFileError for a malformed file; core::ParameterError for an unknown
 ///         key (naming it and its file:line), a wrong type or a value out of range.
-ControllerParams load_controller_params(const std::string& path);
+ControllerParams load_controller_params(const std::string& path,
+                                        const std::vector<std::string>& overlays = {});
 
 }  // namespace ddc::controller

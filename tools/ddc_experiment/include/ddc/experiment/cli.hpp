@@ -32,12 +32,20 @@ struct CliOptions {
   std::string table_path;       ///< --table FILE (joint_muscle_table.yaml)
   bool plots = true;            ///< --no-plots turns gnuplot off
   std::string family_path;      ///< --family FILE (family mode; config/family.yaml)
+  /// --overlay FILE, repeatable: a parameter file whose `ddc_experiment` and `controller`
+  /// entries replace those of --config and --controller (e.g. config/ddc_best.yaml).
+  std::vector<std::string> overlays;
 };
 
 /// Parses argv (argv[0] skipped). Paths default to files in @p config_dir; --out defaults to
 /// "experiment_out" (run, tune-pid) or config_dir/joint_muscle_table.yaml (make-table).
 /// @throws UsageError naming the bad argument.
 CliOptions parse_cli(const std::vector<std::string>& args, const std::string& config_dir);
+
+/// experiment.yaml at @p path, then the `ddc_experiment` entries of each overlay in order (a later
+/// value wins). @throws as load_experiment_config, naming the file and line of a bad entry.
+ExperimentConfig load_experiment_config_with(const std::string& path,
+                                             const std::vector<std::string>& overlays);
 
 /// The usage text.
 std::string usage();

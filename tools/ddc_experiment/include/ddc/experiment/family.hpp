@@ -27,6 +27,7 @@ struct DdcConfig {
   std::string name;             ///< row label suffix: "paper" → config "ddc_paper"
   std::string experiment_path;  ///< experiment.yaml-format file
   std::string controller_path;  ///< controller.yaml-format file
+  std::vector<std::string> overlays;  ///< parameter files over both (ddc_experiment, controller entries)
 };
 
 /// What `family` runs, from a family file (config/family.yaml).

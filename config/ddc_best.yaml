@@ -1,0 +1,20 @@
+# Beyond the paper (issue 7): the DDC configuration that did best on the NOMINAL plant, seeds 1-5,
+# among the combinations of the mechanisms tried (README, "Beyond the paper"). Applied unchanged
+# to every plant of the family (config/family.yaml); used as an overlay over experiment.yaml and
+# controller.yaml:   ddc_experiment run --overlay config/ddc_best.yaml
+# The data budget is unchanged: 60 s of exploration.
+ddc_experiment:
+  ros__parameters:
+    exploration:
+      mode: scheduled          # the Random rule following a schedule that visits standstill, low and high speeds
+    training:
+      past_commands: 5         # K = 5 commands (1 s) before tick t in the initial state: the drivetrain's 0.5 s delay and tip-in ramp
+      past_speeds: 5           # M = 5 speeds (1 s) before tick t: the speed trend the 4-value state cannot hold
+      delta_output: true       # predict s_{t+k} - v_t: the network learns the change, not the level
+controller:
+  ros__parameters:
+    ddc:
+      offset_correction: true  # add the model's bias, estimated from its own 1-step prediction error
+      offset:
+        ki_per_s: 0.3          # 1/s; integral on the tracking error removes the steady error the residual cannot explain
+        integrate_within_fraction: 0.2  # 1; integrate only within 20 % of the target: no windup while rising from rest
