@@ -208,6 +208,7 @@ ControllerNode::CallbackReturn ControllerNode::on_activate(State) {
 
 ControllerNode::CallbackReturn ControllerNode::on_deactivate(State) {
   stop_io();
+  release_pedal("deactivating");
   set_diagnostic(core::DiagnosticLevel::Ok, "inactive");
   return CallbackReturn::Success;
 }
@@ -219,14 +220,25 @@ ControllerNode::CallbackReturn ControllerNode::on_cleanup(State) {
 
 ControllerNode::CallbackReturn ControllerNode::on_shutdown(State) {
   stop_io();
+  release_pedal("shutting down");
   release();
   return CallbackReturn::Success;
 }
 
 ControllerNode::CallbackReturn ControllerNode::on_error(State) {
   stop_io();
+  release_pedal("error");
   release();
   return CallbackReturn::Success;
+}
+
+void ControllerNode::release_pedal(const char* why) {
+  // The runtime lets a node publish while it leaves active (and drops it otherwise), so a
+  // controller that stops while pressing leaves the muscle adapter a released command to hold
+  // instead of the last press; the adapter's rate limit ramps the ankle there.
+  if (!command_pub_ || !loop_) return;
+  publish_command(loop_->params().u_min_deg);
+  log().info(std::string(why) + ": sent u_min = " + fixed(loop_->params().u_min_deg, 1) + " deg (pedal released)");
 }
 
 void ControllerNode::stop_io() {

@@ -208,11 +208,19 @@ TEST(VehicleCanAdapterNode, LogReplayGivesTheSameSamplesAndTheFilteredAccelerati
                            {param("transport", "log"), param("log.file", log_path), param("log.rate", 1.0)});
   ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
   ASSERT_TRUE(states.wait_matched()) << "vehicle/state not discovered within 10 s";
+  // The reader side matching does not mean the node's writer has matched the reader yet (a
+  // best-effort sample sent before that is lost, and the replay starts at activate): a
+  // diagnostics sample from the configured node shows its writers reach this participant.
+  ASSERT_TRUE(diagnostics.wait_for([](const auto& a) { return has_node_status(a, "vca_log", "state", "inactive"); },
+                                   test::kDiscoveryTimeout))
+      << "no diagnostics from the configured node";
   ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
 
   const std::vector<int> periods = good_periods();
-  ASSERT_TRUE(eventually([&] { return valid_samples(states).size() >= periods.size(); }))
-      << "only " << valid_samples(states).size() << " of " << periods.size() << " samples from the log within 5 s";
+  // The replay runs in real time; on a loaded machine it and the delivery can take well over
+  // its nominal length, so the bound is generous (it only keeps a broken build from hanging).
+  ASSERT_TRUE(eventually([&] { return valid_samples(states).size() >= periods.size(); }, 30s))
+      << "only " << valid_samples(states).size() << " of " << periods.size() << " samples from the log within 30 s";
   const auto samples = valid_samples(states);
   expect_samples_match_periods(samples, periods);
 

@@ -43,6 +43,7 @@ constexpr int kEStopDomain = 174;
 constexpr int kModelDomain = 175;
 constexpr int kShippedFileDomain = 176;
 constexpr int kTargetDomain = 177;
+constexpr int kDeactivateDomain = 178;
 
 constexpr std::int64_t kStepNs = 20'000'000;  // the test's sim step: one safety period
 constexpr double kStepS = 0.02;
@@ -423,6 +424,23 @@ TEST(ControllerNode, EStopReleasesAndLatches) {
   for (const auto& [t, u] : after) EXPECT_EQ(u, kUMinDeg) << "pressed at " << t << " s after the e-stop";
   EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) { return has_status(a, Level::ERROR, "e-stop"); }));
   EXPECT_TRUE(rig.rearm().success());
+}
+
+TEST(ControllerNode, DeactivatingWhilePressingLeavesAReleasedCommandLast) {
+  // The muscle adapter holds the last joint command it got: a controller that stops while
+  // pressing must not leave the pedal pressed.
+  Rig rig(kDeactivateDomain, driving({param("arm_on_activate", true)}));
+  rig.bring_up();
+  rig.run_for(1.0);
+  ASSERT_TRUE(rig.command_seen(0.0, [](double u) { return u > kContactDeg; })) << "not pressing";
+  ASSERT_TRUE(rig.node->trigger(core::Transition::Deactivate).succeeded());
+  ASSERT_TRUE(eventually([&] {
+    const auto all = rig.commands_after(0.0);
+    return !all.empty() && all.back().second == kUMinDeg;
+  })) << "the last joint command after deactivate is not u_min";
+  const std::size_t n = rig.commands_after(0.0).size();
+  rig.run_for(1.0);
+  EXPECT_EQ(rig.commands_after(0.0).size(), n) << "nothing more once inactive";
 }
 
 TEST(ControllerNode, RefusesDdcWithoutAModelThenRunsTheModelFromTrainerModel) {

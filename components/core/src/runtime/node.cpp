@@ -142,8 +142,16 @@ LifecycleStateMachine::Callbacks Node::lifecycle_callbacks() {
 }
 
 void Node::on_transition(const TransitionEvent& event) {
-  // Lifecycle publishers send while activating (so on_activate may publish) and while active.
-  active_->store(event.goal == State::Activating || event.goal == State::Active, std::memory_order_release);
+  // Lifecycle publishers send while activating (so on_activate may publish), while active, and
+  // during a transition out of active (deactivating, shutting down, error processing), so that
+  // the callback can send a last message — e.g. the controller releasing the pedal — as ROS 2's
+  // lifecycle publishers are deactivated only after on_deactivate. Never in a steady state
+  // other than active.
+  const bool leaving_active = event.start == State::Active &&
+                              (event.goal == State::Deactivating || event.goal == State::ShuttingDown ||
+                               event.goal == State::ErrorProcessing);
+  active_->store(event.goal == State::Activating || event.goal == State::Active || leaving_active,
+                 std::memory_order_release);
   ddc_msgs::msg::TransitionEvent msg;
   msg.timestamp(static_cast<std::uint64_t>(now_ns()));
   msg.transition().id(event.transition_id);

@@ -63,6 +63,8 @@ class ControllerNode : public core::Node {
   void report();
   void warn(const std::string& text);
   void stop_io();
+  /// One joint command at u_min_deg, when leaving active (deactivate, shutdown, error).
+  void release_pedal(const char* why);
   void release();
   double now_s() const { return static_cast<double>(now_ns()) * 1e-9; }
 
