@@ -90,6 +90,7 @@ set(DDC_BENCHES
   can
   experiment
   adapters
+  stack
 )
 
 add_subdirectory(idl)
