@@ -8,6 +8,13 @@
 namespace ddc::dataset_recorder {
 namespace {
 
+/// Reader history of every recorded topic. The recorder's callbacks share the executor with
+/// the metadata rewrite, whose fsync can block for tens of ms on a loaded disk; with the
+/// topics' usual depths (5 or 10) samples arriving meanwhile were dropped without a trace
+/// (7 joint commands in a row once). 1000 samples hold 5 s of the fastest topic (200 Hz).
+constexpr std::int32_t kRecordDepth = 1000;
+
+
 /// Wall time [ns since the Unix epoch]: names sessions after when they were recorded, also
 /// under sim time.
 std::int64_t wall_now_ns() {
@@ -150,17 +157,17 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_activate(State) {
   Recorder* r = recorder_.get();
   // Subscriptions live only while active: nothing is recorded (or remembered) otherwise.
   vehicle_state_ = create_subscription<ddc_msgs::msg::VehicleState>(
-      "vehicle/state", core::qos::kSensor, [this, r](const auto& m) { r->on_vehicle_state(now_ns(), from_msg(m)); });
+      "vehicle/state", core::qos::kSensor.with_depth(kRecordDepth), [this, r](const auto& m) { r->on_vehicle_state(now_ns(), from_msg(m)); });
   joint_state_ = create_subscription<ddc_msgs::msg::JointState>(
-      "musashi/joint_state", core::qos::kSensor, [this, r](const auto& m) { r->on_joint_state(now_ns(), from_msg(m)); });
+      "musashi/joint_state", core::qos::kSensor.with_depth(kRecordDepth), [this, r](const auto& m) { r->on_joint_state(now_ns(), from_msg(m)); });
   joint_command_ = create_subscription<ddc_msgs::msg::JointCommand>(
-      "musashi/joint_command", core::qos::kCommand,
+      "musashi/joint_command", core::qos::kCommand.with_depth(kRecordDepth),
       [this, r](const auto& m) { r->on_joint_command(now_ns(), from_msg(m)); });
   target_ = create_subscription<ddc_msgs::msg::ControllerTarget>(
-      "controller/target", core::qos::kCommand,
+      "controller/target", core::qos::kCommand.with_depth(kRecordDepth),
       [this, r](const auto& m) { r->on_controller_target(now_ns(), from_msg(m)); });
   status_ = create_subscription<ddc_msgs::msg::ControllerStatus>(
-      "controller/status", core::qos::kSensor,
+      "controller/status", core::qos::kSensor.with_depth(kRecordDepth),
       [this, r](const auto& m) { r->on_controller_status(now_ns(), from_msg(m)); });
   status_timer_ = create_timer(status_period_, [this] {
     recorder_->tick(now_ns());
