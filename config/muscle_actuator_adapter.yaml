@@ -12,6 +12,8 @@ muscle_actuator_adapter:
     max_rate_dps: 60.0          # deg/s; ≈ the winch speed limit (0.05 m/s over ~0.8 mm/deg)
     tension_limit_n: [700.0, 700.0, 700.0]      # N; below the winch's 800 N saturation
     command_timeout_s: 0.5      # s; 2.5 control periods of the 5 Hz controller
+    release_on_command_timeout: true  # deadman: a controller that dies mid-press must not leave the pedal pressed
+    release_deg: 0.0            # deg; the controller's u_min_deg: foot off the pedal (contact at 12 deg)
     state_timeout_s: 0.1        # s; 20 missed 200 Hz muscle_state samples
     velocity_filter_tau_s: 0.02 # s; the 12-bit encoder step (0.09 deg) is 17 deg/s per 5 ms difference
     publish_rate_hz: 100.0      # Hz (DESIGN §4)

@@ -60,9 +60,15 @@ void MuscleActuatorAdapterNode::declare_parameters() {
       ParameterSpec("tension_limit_n", "per table muscle: above this tension it is not shortened further [N]")
           .range(1.0, 100000.0),
       std::vector<double>{700.0, 700.0, 700.0});
-  declare<double>(ParameterSpec("command_timeout_s", "older joint commands are ignored; the output holds after [s]")
+  declare<double>(ParameterSpec("command_timeout_s",
+                                "older joint commands are ignored; then the output releases or holds [s]")
                       .range(0.001, 60.0),
                   0.5);
+  declare<bool>(ParameterSpec("release_on_command_timeout",
+                              "when joint commands stop for command_timeout_s, move the joint to release_deg "
+                              "(the pedal's deadman) instead of holding"),
+                true);
+  declare<double>(ParameterSpec("release_deg", "joint angle of the released pedal [deg]").range(-180, 180), 0.0);
   declare<double>(ParameterSpec("state_timeout_s", "muscle_state older than this is not used for the tension limit [s]")
                       .range(0.001, 60.0),
                   0.1);
@@ -91,6 +97,7 @@ MuscleActuatorAdapterNode::CallbackReturn MuscleActuatorAdapterNode::on_configur
     o.max_rate_dps = get<double>("max_rate_dps");
     o.tension_limit_n = get<std::vector<double>>("tension_limit_n");
     o.command_timeout = from_seconds(get<double>("command_timeout_s"));
+    if (get<bool>("release_on_command_timeout")) o.release_deg = get<double>("release_deg");
     shaper_.emplace(mapper, std::move(o));
     estimator_.emplace(mapper, get<double>("velocity_filter_tau_s"));
 

@@ -47,6 +47,11 @@ MuscleCommandShaper::MuscleCommandShaper(MuscleCommandMapper mapper, ShaperOptio
   if (o.command_timeout <= Nanos::zero()) {
     throw ShaperConfigError("command timeout " + number(seconds(o.command_timeout)) + " s: must be > 0");
   }
+  if (o.release_deg && !(std::isfinite(*o.release_deg) && *o.release_deg >= o.joint_min_deg &&
+                         *o.release_deg <= o.joint_max_deg)) {
+    throw ShaperConfigError("release angle " + number(*o.release_deg) + " deg: must lie in the joint range [" +
+                            number(o.joint_min_deg) + ", " + number(o.joint_max_deg) + "]");
+  }
 
   const std::size_t n = table.muscle_count();
   max_slope_m_per_deg_.assign(n, 0.0);
@@ -99,9 +104,14 @@ bool MuscleCommandShaper::update(Nanos now, std::span<const double> tension_n, s
   if (!target_deg_) return false;
 
   if (now - target_stamp_ > options_.command_timeout && !expired_) {
-    // The controller went quiet: stop where we are rather than finish an old move.
+    // The controller went quiet: release the joint if so configured, else stop where we are
+    // rather than finish an old move.
     expired_ = true;
-    target_deg_ = started_ ? output_deg_ : *target_deg_;
+    if (options_.release_deg) {
+      target_deg_ = *options_.release_deg;
+    } else {
+      target_deg_ = started_ ? output_deg_ : *target_deg_;
+    }
   }
 
   const bool first = !started_;

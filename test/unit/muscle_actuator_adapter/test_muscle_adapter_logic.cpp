@@ -186,6 +186,27 @@ TEST(MuscleCommandShaper, DoesNotReplayAnExpiredCommandAfterAGap) {
   EXPECT_NEAR(s.output_deg(), 4.0, 1e-12);
 }
 
+TEST(MuscleCommandShaper, WithAReleaseAngleAnExpiredCommandReleasesAtTheRateLimit) {
+  ShaperOptions o = hand_options();
+  o.release_deg = 0.0;
+  MuscleCommandShaper s(hand_mapper(), o);
+  s.seed(0.0);
+  s.set_command(20.0, 0ns, 0ns);
+  for (int k = 0; k <= 5; ++k) update(s, k * kStep);
+  ASSERT_NEAR(s.output_deg(), 5.0, 1e-12) << "pressing up to the timeout (1 deg per step)";
+  EXPECT_FALSE(s.command_expired());
+  // The command is older than 0.5 s from the next update on: the joint returns to 0 deg at
+  // the rate limit, 1 deg per step, and stays there.
+  update(s, 6 * kStep);
+  EXPECT_TRUE(s.command_expired());
+  EXPECT_NEAR(s.output_deg(), 4.0, 1e-12);
+  for (int k = 7; k <= 20; ++k) update(s, k * kStep);
+  EXPECT_NEAR(s.output_deg(), 0.0, 1e-12);
+  // A release angle outside the joint range is refused at construction.
+  o.release_deg = 30.0;
+  EXPECT_THROW(MuscleCommandShaper(hand_mapper(), o), ShaperConfigError);
+}
+
 TEST(MuscleCommandShaper, ResetForgetsTheCommand) {
   MuscleCommandShaper s(hand_mapper(), hand_options());
   s.set_command(10.0, 0ns, 0ns);

@@ -35,6 +35,10 @@ struct ShaperOptions {
   /// A command older than this (stamp → now) is refused, and the last one expires after it:
   /// the output then holds where it is instead of moving on to an old target.
   Nanos command_timeout{std::chrono::milliseconds(500)};
+  /// When set, an expired command makes this angle the target [deg] (within the joint range),
+  /// reached at the rate limit, instead of holding: the deadman of a joint that presses a
+  /// pedal, so a controller that dies mid-press does not leave it pressed. Unset = hold.
+  std::optional<double> release_deg;
 };
 
 /// What set_command() did with a command.
@@ -78,7 +82,8 @@ class MuscleCommandShaper {
   double output_deg() const { return output_deg_; }
   /// The target in force [deg] (after clamping), if any.
   std::optional<double> target_deg() const { return target_deg_; }
-  /// True when the last update found the command older than the timeout (output holding).
+  /// True when the last update found the command older than the timeout (output holding, or
+  /// moving to ShaperOptions::release_deg).
   bool command_expired() const { return expired_; }
   /// True when the last update held muscle @p muscle (table order) against shortening because
   /// its tension exceeded the limit.
