@@ -41,6 +41,21 @@ ddc_experiment:
       past_speeds: 0           # M speeds measured before tick t added to the initial state
       delta_output: false      # predict s_{t+k} - v_t instead of s_{t+k}
 
+    # Beyond the paper (issue 7, item 4), off so the faithful method stays measurable:
+    # closed-loop refit during each DDC run. Every period_s of run time DDC-Net is retrained
+    # on the exploration plus the run's rows so far and swapped in between ticks only if it
+    # predicts the run's newest rows (held out from its training) better than the model in use.
+    refit:
+      enabled: false
+      period_s: 2.0            # s; 10 ticks: training takes milliseconds, so refit often while the run is young
+      window_s: 40.0           # s; = run.duration_s: every closed-loop row of the run so far
+      epochs: 100              # epochs; the same budget as training.epochs
+      # 1/2 of the recent rows held out: each half needs horizon + min_windows rows (35 rows,
+      # 7 s), so the first refit comes after 14 s; a smaller share would delay it further.
+      holdout_fraction: 0.5
+      margin: 0.05             # fraction; the candidate must be 5 % better on the holdout (noise of a short holdout)
+      min_windows: 5           # windows; fewer in the holdout or the training part = no refit (too few to judge on)
+
     tune:                      # tune-pid only
       grid_points: 5           # log-spaced points per gain axis (plus 0 for derivative gains)
       refine_rounds: 4         # coordinate-search rounds after the grid, log step halved each

@@ -15,3 +15,16 @@ trainer:
     learning_rate: 0.003        # Adam step size; chosen with batch_size (train.hpp)
     test_fraction: 0.2          # newest 1/5 held out (paper, Sec. III)
     progress_every_epochs: 1    # epochs; 100 small messages per training is nothing on the bus
+    # Closed-loop refit (beyond the paper, issue 7 item 4), off so the paper's offline training
+    # stays the default: every period_s the trainer re-reads the stream.csv of the session on
+    # recorder/status, retrains on exploration + its newest window_s, and publishes the new model
+    # only if it predicts the session's newest rows (held out from its training) better.
+    refit:
+      enabled: false
+      exploration_path: ""      # "" = the dataset of the last ~/train (the model's own exploration)
+      period_s: 10.0            # s of node time; a 100-epoch refit of ~500 windows takes well under 1 s, so a refit every 10 s is cheap
+      window_s: 60.0            # s; the newest minute of driving: recent enough to follow a change, 300 rows at 5 Hz
+      epochs: 100               # epochs; the same budget as epochs above
+      holdout_fraction: 0.5     # newest half of the window held out: each half needs horizon + min_windows rows (7 s at N = 30)
+      margin: 0.05              # fraction; the candidate must be 5 % better on the holdout, so noise does not swap models
+      min_windows: 5            # windows; fewer in the holdout or training part = no refit (too few to judge on)

@@ -558,4 +558,81 @@ TEST(Results, JsonWritesNullForNeverConverged) {
   EXPECT_NE(json.find("\"command_tv_deg\": 12.5"), std::string::npos) << json;
 }
 
+TEST(Experiment, ClosedLoopRefitTriesAndAcceptsAndStillWritesEveryOutput) {
+  const Scratch scratch("refit");
+  const fs::path& dir = scratch.path();
+  std::string config = slurp(DDC_CONFIG_DIR "/experiment.yaml");
+  const std::string off = "    refit:\n      enabled: false\n";
+  ASSERT_NE(config.find(off), std::string::npos) << "the shipped default is off";
+  config.replace(config.find(off), off.size(), "    refit:\n      enabled: true\n");
+  const std::string config_path = (dir / "experiment.yaml").string();
+  std::ofstream(config_path) << config;
+  // 20 epochs: a weak exploration model, which the run's own data improves on.
+  const std::string common = "run --no-plots --epochs 20 --seed 3";
+  const Outcome o = run(common + " --config " + config_path + " --out " + (dir / "r").string(), dir);
+  ASSERT_EQ(o.status, 0) << o.err;
+  const Outcome paper = run(common + " --out " + (dir / "p").string(), dir);
+  ASSERT_EQ(paper.status, 0) << paper.err;
+
+  int accepted_total = 0;
+  for (double target : kTargets) {
+    const std::string ddc = exp::run_name("ddc", target);
+    // One progress line per DDC run: "refit <due> due, <trained> trained, <accepted> accepted".
+    const std::regex line("run " + ddc + ": refit ([0-9]+) due, ([0-9]+) trained, ([0-9]+) accepted");
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(o.err, m, line)) << o.err;
+    const int due = std::stoi(m[1]), trained = std::stoi(m[2]), accepted = std::stoi(m[3]);
+    EXPECT_EQ(due, 19) << "every 2 s of a 40 s run, after the tick at 2 s … 38 s";
+    EXPECT_GE(trained, 1);
+    EXPECT_LE(accepted, trained);
+    accepted_total += accepted;
+    // The refit CSV logs each due refit; accepted rows have a lower candidate loss.
+    const std::string refits_path = (dir / "r" / (ddc + "_refits.csv")).string();
+    std::ifstream refits(refits_path);
+    std::string row;
+    std::getline(refits, row);
+    EXPECT_EQ(row, "time_s,outcome,recent_rows,train_windows,holdout_windows,current_loss_kmh2,"
+                   "candidate_loss_kmh2");
+    int rows = 0, accepted_rows = 0;
+    double first_accepted_s = -1;
+    while (std::getline(refits, row)) {
+      ++rows;
+      std::vector<std::string> f;
+      std::stringstream fields(row);
+      for (std::string x; std::getline(fields, x, ',');) f.push_back(x);
+      ASSERT_GE(f.size(), 5u) << row;
+      if (f[1] == "accepted") {
+        ASSERT_EQ(f.size(), 7u) << row;
+        EXPECT_LT(std::stod(f[6]), std::stod(f[5])) << row;
+        if (accepted_rows++ == 0) first_accepted_s = std::stod(f[0]);
+      }
+    }
+    EXPECT_EQ(rows, due);
+    EXPECT_EQ(accepted_rows, accepted);
+    // Until the first swap the run is the paper's, tick for tick; PID runs are untouched.
+    const auto with = ddc::ddcnet::read_stream_csv((dir / "r" / (ddc + ".csv")).string());
+    const auto without = ddc::ddcnet::read_stream_csv((dir / "p" / (ddc + ".csv")).string());
+    ASSERT_EQ(with.size(), kRunRows);
+    ASSERT_EQ(without.size(), kRunRows);
+    if (accepted > 0) {
+      for (std::size_t k = 0; k < kRunRows && with[k].time_s <= first_accepted_s + 1e-9; ++k) {
+        ASSERT_EQ(with[k].command_deg, without[k].command_deg) << "tick " << k;
+      }
+      bool differs = false;
+      for (std::size_t k = 0; k < kRunRows; ++k) differs = differs || with[k].command_deg != without[k].command_deg;
+      EXPECT_TRUE(differs) << ddc << ": the accepted model never drove the car";
+    }
+    const std::string pid = exp::run_name("pid1", target);
+    EXPECT_EQ(slurp((dir / "r" / (pid + ".csv")).string()), slurp((dir / "p" / (pid + ".csv")).string()));
+    EXPECT_FALSE(fs::exists(dir / "p" / (ddc + "_refits.csv"))) << "refit is off by default";
+  }
+  EXPECT_GE(accepted_total, 1) << o.err;
+  // Every output of a run without refit is there too.
+  for (const auto& entry : fs::directory_iterator(dir / "p")) {
+    EXPECT_TRUE(fs::exists(dir / "r" / entry.path().filename())) << entry.path().filename();
+  }
+  const YAML::Node results = YAML::LoadFile((dir / "r" / "results.json").string());
+  EXPECT_EQ(results["runs"].size(), kControllers.size() * kTargets.size());
+}
+
 }  // namespace

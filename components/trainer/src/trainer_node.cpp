@@ -1,5 +1,7 @@
 #include "ddc/trainer/trainer_node.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <filesystem>
@@ -63,6 +65,50 @@ void TrainerNode::declare_parameters() {
   declare<std::int64_t>(ParameterSpec("progress_every_epochs", "trainer/progress every this many epochs [epochs]")
                             .integer_range_of(1, 1000000),
                         1);
+  // Closed-loop refit (beyond the paper), off by default.
+  declare<bool>(ParameterSpec("refit.enabled", "retrain on exploration + the recorder's current session every "
+                                               "refit.period_s and publish the model only if it predicts the "
+                                               "session's newest rows better"),
+                false);
+  declare<std::string>(ParameterSpec("refit.exploration_path", "exploration stream CSV or session directory of the "
+                                                               "refit; '' = the dataset of the last ~/train"),
+                       "");
+  declare<double>(ParameterSpec("refit.period_s", "node time between refits [s]").range(0.2, 86400.0), 10.0);
+  declare<double>(ParameterSpec("refit.window_s", "newest closed-loop rows of the session a refit uses [s]")
+                      .range(1.0, 86400.0),
+                  60.0);
+  declare<std::int64_t>(ParameterSpec("refit.epochs", "candidate training epochs [epochs]").integer_range_of(1, 1000000),
+                        100);
+  declare<double>(ParameterSpec("refit.holdout_fraction",
+                                "newest fraction of the recent rows held out to compare the two models")
+                      .range(0.01, 0.99),
+                  0.5);
+  declare<double>(ParameterSpec("refit.margin", "relative held-out loss improvement a candidate needs").range(0.0, 0.99),
+                  0.05);
+  declare<std::int64_t>(ParameterSpec("refit.min_windows", "holdout and training windows a refit needs [windows]")
+                            .integer_range_of(1, 1000000),
+                        5);
+}
+
+TrainerNode::RefitSettings TrainerNode::read_refit_settings() {
+  RefitSettings r;
+  r.enabled = get<bool>("refit.enabled");
+  r.exploration_path = get<std::string>("refit.exploration_path");
+  r.period_s = get<double>("refit.period_s");
+  r.options.window_s = get<double>("refit.window_s");
+  r.options.holdout_fraction = get<double>("refit.holdout_fraction");
+  r.options.margin = get<double>("refit.margin");
+  r.options.min_holdout_windows = static_cast<int>(get<std::int64_t>("refit.min_windows"));
+  r.options.min_train_windows = r.options.min_holdout_windows;
+  r.options.training.epochs = static_cast<int>(get<std::int64_t>("refit.epochs"));
+  if (r.enabled && !r.exploration_path.empty()) {
+    std::error_code ec;
+    const std::string resolved = resolve_dataset_path(r.exploration_path);
+    if (!std::filesystem::is_regular_file(resolved, ec)) {
+      throw TrainerError("refit.exploration_path = '" + r.exploration_path + "': no such file (" + resolved + ")");
+    }
+  }
+  return r;
 }
 
 TrainerNode::CallbackReturn TrainerNode::on_configure(State) {
@@ -95,6 +141,15 @@ TrainerNode::CallbackReturn TrainerNode::on_configure(State) {
     model_dir_ = model_dir;
     model_file_ = model_file;
     progress_every_ = static_cast<int>(get<std::int64_t>("progress_every_epochs"));
+    refit_ = read_refit_settings();
+    refit_.options.training.batch_size = defaults_.batch_size;
+    refit_.options.training.learning_rate = defaults_.learning_rate;
+    refit_.options.training.test_fraction = defaults_.test_fraction;
+    if (refit_.enabled) {
+      recorder_status_ = create_subscription<ddc_msgs::msg::RecorderStatus>(
+          "recorder/status", core::qos::kEvent,
+          [this](const ddc_msgs::msg::RecorderStatus& m) { session_dir_ = m.session_dir(); });
+    }
     progress_publisher_ = create_publisher<ddc_msgs::msg::TrainerProgress>("trainer/progress", core::qos::kEvent);
     model_publisher_ = create_publisher<ddc_msgs::msg::TrainerModel>("trainer/model", core::qos::kLatched);
     train_service_ = create_service<TrainRequest, TrainResponse>(
@@ -125,12 +180,18 @@ TrainerNode::CallbackReturn TrainerNode::on_activate(State) {
       return CallbackReturn::Failure;
     }
   }
+  if (refit_.enabled) {
+    refit_timer_ = create_timer(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                    std::chrono::duration<double>(refit_.period_s)),
+                                [this] { on_refit_timer(); });
+  }
   publish_progress(Progress::STATE_IDLE, "", 0, 0, 0, 0, 0, "ready");
   set_diagnostic(core::DiagnosticLevel::Ok, "idle", {{"models_published", std::to_string(version_.load())}});
   return CallbackReturn::Success;
 }
 
 TrainerNode::CallbackReturn TrainerNode::on_deactivate(State) {
+  refit_timer_.reset();
   stop_worker();
   set_diagnostic(core::DiagnosticLevel::Ok, "inactive");
   return CallbackReturn::Success;
@@ -154,6 +215,7 @@ TrainerNode::CallbackReturn TrainerNode::on_error(State) {
 }
 
 void TrainerNode::stop_worker() {
+  refit_timer_.reset();
   cancel_ = true;
   if (worker_.joinable()) worker_.join();
   cancel_ = false;
@@ -161,6 +223,9 @@ void TrainerNode::stop_worker() {
 }
 
 void TrainerNode::release() {
+  refit_timer_.reset();
+  recorder_status_.reset();
+  session_dir_.clear();
   train_service_.reset();
   progress_publisher_.reset();
   model_publisher_.reset();
@@ -186,6 +251,7 @@ TrainResponse TrainerNode::on_train(const TrainRequest& request) {
   if (job.dataset.dropped_torn_line) log().warn(job.dataset.path + ": ignored a torn last line");
   job.options.dataset_id = job.dataset.id;
   job.options.created_utc = utc_text(now_ns());
+  last_dataset_path_ = job.dataset.path;
 
   if (worker_.joinable()) worker_.join();  // the previous job has finished (running_ is false)
   running_ = true;
@@ -243,7 +309,117 @@ void TrainerNode::publish_model(const TrainedModel& trained, const std::string& 
   m.test_loss(trained.test_loss);
   m.checksum(trained.checksum);
   m.model(std::vector<std::uint8_t>(trained.bytes.begin(), trained.bytes.end()));
-  if (model_publisher_ && model_publisher_->publish(m)) version_ = m.version();
+  if (model_publisher_ && model_publisher_->publish(m)) {
+    version_ = m.version();
+    std::lock_guard lock(model_mutex_);
+    current_model_ = trained.model;
+  }
+}
+
+void TrainerNode::refit_skipped(const std::string& why) {
+  publish_progress(Progress::STATE_IDLE, "", 0, 0, 0, 0, 0, "refit skipped: " + why);
+}
+
+void TrainerNode::on_refit_timer() {
+  if (state() != core::State::Active || running_) return;  // a training or refit is running
+  if (session_dir_.empty()) return refit_skipped("no recording session on recorder/status");
+  const std::string exploration = refit_.exploration_path.empty() ? last_dataset_path_ : refit_.exploration_path;
+  if (exploration.empty()) return refit_skipped("no exploration dataset (set refit.exploration_path or call ~/train)");
+  std::optional<ddcnet::Model> current;
+  {
+    std::lock_guard lock(model_mutex_);
+    current = current_model_;
+  }
+  if (!current) return refit_skipped("no model published yet");
+  const std::string stream = resolve_dataset_path(session_dir_);
+  if (stream == resolve_dataset_path(exploration)) {
+    return refit_skipped("the recording session " + session_dir_ + " is the exploration dataset");
+  }
+  RefitJob job{exploration, stream, *current, refit_.options};
+  job.options.training.seed = defaults_.seed + refits_started_++;
+  job.options.training.created_utc = utc_text(now_ns());
+
+  if (worker_.joinable()) worker_.join();  // the previous job has finished (running_ is false)
+  running_ = true;
+  cancel_ = false;
+  epoch_ = 0;
+  running_dataset_ = "refit on " + stream;
+  running_epochs_ = static_cast<std::uint32_t>(job.options.training.epochs);
+  publish_progress(Progress::STATE_TRAINING, stream, 0, running_epochs_, 0, 0, 0,
+                   "refit on " + exploration + " + the newest " + std::to_string(job.options.window_s) + " s of " +
+                       stream);
+  worker_ = std::thread([this, job = std::move(job)] { run_refit(job); });
+}
+
+void TrainerNode::run_refit(const RefitJob& job) {
+  const std::string& path = job.session_stream;
+  const auto epochs = static_cast<std::uint32_t>(job.options.training.epochs);
+  double best = std::numeric_limits<double>::infinity();
+  // The outcome's trainer/progress goes out after running_ is cleared, so whoever sees it can
+  // start the next training or refit at once.
+  std::uint8_t state = Progress::STATE_FAILED;
+  double test_loss = 0, best_loss = 0;
+  std::string message;
+  try {
+    const Dataset exploration = read_growing_stream(job.exploration_path);
+    const Dataset recent = read_growing_stream(job.session_stream);
+    ddcnet::RefitOptions options = job.options;
+    options.training.dataset_id = exploration.id + "+" + recent.id;
+    const ddcnet::RefitResult r = ddcnet::refit(
+        exploration.rows, recent.rows, job.current, options, [&](const ddcnet::EpochReport& e) {
+          epoch_ = static_cast<std::uint32_t>(e.epoch);
+          if (e.test_loss < best) best = e.test_loss;
+          if (e.epoch % progress_every_ == 0 || e.epoch == options.training.epochs) {
+            publish_progress(Progress::STATE_TRAINING, path, epoch_, epochs, e.train_loss, e.test_loss, best, "");
+          }
+          if (cancel_.load()) throw TrainingCancelled("refit cancelled after epoch " + std::to_string(e.epoch));
+        });
+    switch (r.outcome) {
+      case ddcnet::RefitOutcome::kTooLittleData:
+        state = Progress::STATE_IDLE;
+        message = "refit skipped: " + r.reason;
+        set_diagnostic(core::DiagnosticLevel::Ok, "idle", {{"last_refit", r.reason}});
+        break;
+      case ddcnet::RefitOutcome::kRejected:
+        state = Progress::STATE_IDLE;
+        test_loss = r.candidate_loss_kmh2;
+        best_loss = std::min(r.candidate_loss_kmh2, r.current_loss_kmh2);
+        message = "refit " + r.reason;
+        set_diagnostic(core::DiagnosticLevel::Ok, "idle", {{"last_refit", r.reason}});
+        log().info(message);
+        break;
+      case ddcnet::RefitOutcome::kAccepted: {
+        TrainedModel trained{*r.candidate, ddcnet::serialize_model(*r.candidate), {}, r.candidate_loss_kmh2,
+                             r.candidate_best_epoch, job.options.training.epochs};
+        trained.checksum = checksum_hex(trained.bytes);
+        const std::uint32_t version = version_.load() + 1;
+        const std::string file = (std::filesystem::path(model_dir_) /
+                                  model_file_name(recent.id, options.training.seed, version))
+                                     .string();
+        write_model_file(trained, file);
+        publish_model(trained, options.training.dataset_id);
+        state = Progress::STATE_DONE;
+        test_loss = best_loss = r.candidate_loss_kmh2;
+        message = "refit " + r.reason + "; model written to " + file;
+        set_diagnostic(core::DiagnosticLevel::Ok, "idle",
+                       {{"models_published", std::to_string(version_.load())}, {"last_model", file}});
+        log().info("refit model v" + std::to_string(version_.load()) + " written to " + file + ": " + r.reason);
+        break;
+      }
+    }
+  } catch (const TrainingCancelled& e) {
+    best_loss = best;
+    message = e.what();
+    log().info(message);
+  } catch (const std::exception& e) {
+    // A refit that cannot run (bad session data, diverged) leaves the current model in use.
+    best_loss = best;
+    message = std::string("refit failed: ") + e.what();
+    set_diagnostic(core::DiagnosticLevel::Warn, message);
+    log().warn(message);
+  }
+  running_ = false;
+  publish_progress(state, path, epoch_, epochs, 0, test_loss, best_loss, message);
 }
 
 void TrainerNode::publish_progress(std::uint8_t state, const std::string& dataset_path, std::uint32_t epoch,

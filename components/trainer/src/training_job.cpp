@@ -84,7 +84,10 @@ std::string utc_text(std::int64_t time_ns) {
   return text;
 }
 
-Dataset load_dataset(const std::string& path, const ddcnet::NetworkShape& shape, const ddcnet::TrainOptions& options) {
+namespace {
+
+/// The complete lines of the stream at @p path (a torn last line dropped), at least min_rows.
+Dataset read_rows(const std::string& path, std::size_t min_rows) {
   if (path.empty()) throw DatasetError("dataset_path = '': must name a stream CSV or a session directory");
   Dataset d;
   d.path = resolve_dataset_path(path);
@@ -92,14 +95,13 @@ Dataset load_dataset(const std::string& path, const ddcnet::NetworkShape& shape,
   if (!fs::is_regular_file(d.path, ec)) throw DatasetError(d.path + ": no such file");
   const std::string bytes = read_bytes(d.path);
   d.id = dataset_id(d.path, bytes);
-  const std::size_t history = static_cast<std::size_t>(
-      std::max(shape.state_layout.past_commands, shape.state_layout.past_speeds));
-  const std::size_t min_rows = history + static_cast<std::size_t>(shape.horizon) + 1;
+  if (bytes.empty() && min_rows == 0) return d;  // a stream just created
   try {
     if (!bytes.empty() && bytes.back() != '\n') {
       const std::size_t last_break = bytes.rfind('\n');
       const std::string complete = last_break == std::string::npos ? std::string() : bytes.substr(0, last_break + 1);
       d.dropped_torn_line = true;
+      if (complete.empty() && min_rows == 0) return d;  // a stream whose header is still being written
       TempCopy copy(complete);
       try {
         d.rows = ddcnet::read_stream_csv(copy.path(), min_rows);
@@ -109,6 +111,22 @@ Dataset load_dataset(const std::string& path, const ddcnet::NetworkShape& shape,
     } else {
       d.rows = ddcnet::read_stream_csv(d.path, min_rows);
     }
+  } catch (const ddcnet::DdcNetError& e) {
+    throw DatasetError(e.what());
+  }
+  return d;
+}
+
+}  // namespace
+
+Dataset read_growing_stream(const std::string& path) { return read_rows(path, 0); }
+
+Dataset load_dataset(const std::string& path, const ddcnet::NetworkShape& shape, const ddcnet::TrainOptions& options) {
+  const std::size_t history = static_cast<std::size_t>(
+      std::max(shape.state_layout.past_commands, shape.state_layout.past_speeds));
+  const std::size_t min_rows = history + static_cast<std::size_t>(shape.horizon) + 1;
+  Dataset d = read_rows(path, min_rows);
+  try {
     const ddcnet::Windows windows = ddcnet::make_windows(d.rows, shape);
     const auto total = static_cast<int>(windows.inputs.cols());
     const int n_test = std::max(1, static_cast<int>(std::lround(total * options.test_fraction)));

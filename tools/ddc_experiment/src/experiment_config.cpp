@@ -127,6 +127,25 @@ ExperimentConfig declare_experiment_config(core::ParameterStore& store) {
     store.declare(std::move(d), c.delta_output);
     c.delta_output = store.get_as<bool>("training.delta_output");
   }
+  {
+    RefitConfig& r = c.refit;
+    core::ParameterDescriptor d = describe("refit.enabled", core::ParameterType::Bool,
+                                           "beyond the paper: closed-loop refit during DDC runs");
+    store.declare(std::move(d), r.enabled);
+    r.enabled = store.get_as<bool>("refit.enabled");
+    r.period_s = real(store, "refit.period_s", r.period_s, 0.2, 3600.0,
+                      "run time between closed-loop refits [s]");
+    r.window_s = real(store, "refit.window_s", r.window_s, 1.0, 3600.0,
+                      "newest closed-loop rows a refit uses [s]");
+    r.epochs = static_cast<int>(
+        integer(store, "refit.epochs", r.epochs, 1, 100000, "refit candidate training epochs"));
+    r.holdout_fraction = real(store, "refit.holdout_fraction", r.holdout_fraction, 0.01, 0.99,
+                              "newest fraction of the recent rows held out to compare models");
+    r.margin = real(store, "refit.margin", r.margin, 0.0, 0.99,
+                    "relative holdout-loss improvement a refit needs to be used");
+    r.min_windows = static_cast<int>(integer(store, "refit.min_windows", r.min_windows, 1, 100000,
+                                             "holdout and training windows a refit needs"));
+  }
   c.oscillation.window_s = real(store, "tune.oscillation_window_s", c.oscillation.window_s, 0.2,
                                 3600.0, "tail of a run checked for sustained oscillation [s]");
   c.oscillation.hysteresis_fraction =

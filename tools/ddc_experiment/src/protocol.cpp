@@ -1,8 +1,10 @@
 #include "ddc/experiment/protocol.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -14,6 +16,7 @@
 #include "ddc/control/scheduled_explorer.hpp"
 #include "ddc/controller/ddc_controller.hpp"
 #include "ddc/ddcnet/model.hpp"
+#include "ddc/ddcnet/refit.hpp"
 #include "ddc/ddcnet/stream.hpp"
 #include "ddc/experiment/atomic_file.hpp"
 #include "ddc/plant/plant.hpp"
@@ -27,6 +30,7 @@ constexpr std::uint64_t kExplorerStream = 2;
 constexpr std::uint64_t kTrainingStream = 3;
 constexpr std::uint64_t kOptimizerStream = 4;
 constexpr std::uint64_t kScheduleStream = 5;
+constexpr std::uint64_t kRefitStream = 300;  // + target index
 constexpr std::uint64_t kEvaluationPlantStream = 100;
 constexpr std::uint64_t kTuningPlantStream = 200;
 
@@ -95,6 +99,66 @@ ddcnet::NetworkShape network_shape(const ExperimentConfig& config) {
   shape.output_mode = config.delta_output ? ddcnet::OutputMode::kDelta : ddcnet::OutputMode::kAbsolute;
   return shape;
 }
+
+/// Closed-loop refit during one DDC run (issue 7 item 4): after every tick whose run time
+/// reaches the next period, refits on exploration + the run's rows so far and, when the
+/// candidate wins on the held-out newest rows, swaps it into the controller. Synchronous, so
+/// the model in use changes only between ticks. Logs each refit as a row of csv.
+class RunRefitter {
+ public:
+  RunRefitter(const RefitConfig& config, const std::vector<ddcnet::StreamRow>& exploration,
+              const ddcnet::Model& initial, std::uint64_t seed)
+      : config_(config), exploration_(exploration), current_(initial), seed_(seed) {}
+
+  void on_tick(const ddcnet::StreamRow& row, controller::DdcController& ddc) {
+    rows_.push_back(row);
+    if (row.time_s + 1e-9 < next_s_) return;
+    next_s_ += config_.period_s;
+    ddcnet::RefitOptions options;
+    options.training.seed = seed_ + static_cast<std::uint64_t>(due_);
+    options.training.epochs = config_.epochs;
+    options.training.dataset_id = "exploration.csv+run@" + format_number(row.time_s);
+    options.window_s = config_.window_s;
+    options.holdout_fraction = config_.holdout_fraction;
+    options.margin = config_.margin;
+    options.min_holdout_windows = config_.min_windows;
+    options.min_train_windows = config_.min_windows;
+    ++due_;
+    const ddcnet::RefitResult r = ddcnet::refit(exploration_, rows_, current_, options);
+    if (r.candidate) ++trained_;
+    if (r.outcome == ddcnet::RefitOutcome::kAccepted) {
+      ++accepted_;
+      ddc.set_model(*r.candidate);
+      current_ = *r.candidate;
+    }
+    csv_ += format_number(row.time_s) + "," + ddcnet::to_string(r.outcome) + "," +
+            std::to_string(r.recent_rows) + "," + std::to_string(r.recent_train_windows) + "," +
+            std::to_string(r.holdout_windows) + "," + loss_text(r.current_loss_kmh2) + "," +
+            loss_text(r.candidate_loss_kmh2) + "\n";
+  }
+
+  /// Empty for a refit that trained nothing (the losses are NaN).
+  static std::string loss_text(double loss) { return std::isfinite(loss) ? format_number(loss) : ""; }
+
+  std::string csv() const {
+    return "time_s,outcome,recent_rows,train_windows,holdout_windows,current_loss_kmh2,"
+           "candidate_loss_kmh2\n" + csv_;
+  }
+  std::string summary() const {
+    return std::to_string(due_) + " due, " + std::to_string(trained_) + " trained, " +
+           std::to_string(accepted_) + " accepted";
+  }
+
+ private:
+  RefitConfig config_;
+  const std::vector<ddcnet::StreamRow>& exploration_;
+  ddcnet::Model current_;
+  std::uint64_t seed_;
+  std::vector<ddcnet::StreamRow> rows_;
+  double next_s_ = config_.period_s;
+  int due_ = 0, trained_ = 0, accepted_ = 0;
+  std::string csv_;
+};
 
 }  // namespace
 
@@ -281,10 +345,26 @@ ExperimentResult run_experiment(const ExperimentSetup& setup, const std::string&
                      format_number(s.offset_kmh) + "," + format_number(s.loss) + "\n";
       };
       const bool is_ddc = controller == &ddc;
+      // Closed-loop refit (off by default): each DDC run starts from the exploration model.
+      std::optional<RunRefitter> refitter;
+      if (is_ddc && config.refit.enabled) {
+        ddc.set_model(result.training.model);
+        refitter.emplace(config.refit, result.exploration.rows, result.training.model,
+                         splitmix64(seeds.training() ^ splitmix64(kRefitStream + ti)));
+      }
+      const TickObserver on_tick = [&](const ddcnet::StreamRow& row) {
+        log_solution(row);
+        if (refitter) refitter->on_tick(row, ddc);
+      };
       run.episode = run_episode(plant, *controller, mapper,
                                 make_spec(setup, config.run_duration_s, target),
-                                is_ddc ? log_solution : TickObserver{});
+                                is_ddc ? on_tick : TickObserver{});
       if (is_ddc) write_file_atomically(dir + run.name + "_solutions.csv", solutions);
+      if (refitter) {
+        write_file_atomically(dir + run.name + "_refits.csv", refitter->csv());
+        say(progress, "run " + run.name + ": refit " + refitter->summary() + " -> " + dir +
+                          run.name + "_refits.csv");
+      }
       run.metrics = compute_metrics(run.episode, std::string(controller->name()), target,
                                     config.bands);
       write_stream(dir + run.name + ".csv", run.episode.rows);

@@ -12,16 +12,28 @@
 ///   success writes `<model_dir>/ddcnet_<hash>_s<seed>_v<version>.model` atomically and
 ///   publishes it on `trainer/model` (reliable, transient-local: a controller started later
 ///   still gets the newest model).
+/// - Closed-loop refit (beyond the paper, issue 7 item 4; `refit.enabled`, default false):
+///   every refit.period_s of node time (sim time under use_sim_time) while active and idle,
+///   the worker re-reads the stream.csv of the session named by the latest `recorder/status`
+///   and runs ddcnet::refit on the exploration stream (refit.exploration_path, or the dataset
+///   of the last accepted ~/train) plus that session's newest refit.window_s, against the
+///   trainer's last published model. An accepted candidate is written like a trained model and
+///   published on `trainer/model` with test_loss = its held-out MSE [(km/h)²] (not the
+///   standardized early-stopping loss of a ~/train model); trainer/progress says
+///   "refit accepted"/"refit rejected"/"refit skipped" with both held-out losses in the text.
+///   The controller swaps the model between ticks as for any trainer/model.
 /// - deactivate / cleanup / shutdown / error: the worker stops at the next epoch boundary and
 ///   is joined; a cancelled training writes nothing.
 
 #include <atomic>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
 #include "ddc/core/runtime/node.hpp"
+#include "ddc/ddcnet/refit.hpp"
 #include "ddc/trainer/training_job.hpp"
 
 namespace ddc::trainer {
@@ -45,7 +57,26 @@ class TrainerNode : public core::Node {
     ddcnet::TrainOptions options;
   };
 
+  /// The refit.* parameters, read in configure.
+  struct RefitSettings {
+    bool enabled = false;
+    std::string exploration_path;  ///< "" = the dataset of the last accepted ~/train
+    double period_s = 10.0;        ///< node time between refits [s]
+    ddcnet::RefitOptions options;  ///< window, holdout, margin, min windows, training
+  };
+  /// Everything one refit needs, copied for the worker thread.
+  struct RefitJob {
+    std::string exploration_path;
+    std::string session_stream;  ///< <session_dir>/stream.csv
+    ddcnet::Model current;
+    ddcnet::RefitOptions options;
+  };
+
   void declare_parameters();
+  RefitSettings read_refit_settings();
+  void on_refit_timer();
+  void run_refit(const RefitJob& job);  // worker thread
+  void refit_skipped(const std::string& why);
   ddc_srvs::srv::Train_Response on_train(const ddc_srvs::srv::Train_Request& request);
   void run_job(const Job& job);  // worker thread
   void publish_model(const TrainedModel& trained, const std::string& dataset_id);
@@ -74,6 +105,16 @@ class TrainerNode : public core::Node {
   std::string running_dataset_;                ///< executor thread only
   std::uint32_t running_epochs_ = 0;           ///< executor thread only
   std::atomic<std::uint32_t> version_{0};      ///< of the last model published
+
+  // Closed-loop refit. Settings and subscription set in configure, the timer in activate.
+  RefitSettings refit_;
+  std::shared_ptr<core::Subscription<ddc_msgs::msg::RecorderStatus>> recorder_status_;
+  std::shared_ptr<core::Timer> refit_timer_;
+  std::string session_dir_;        ///< executor thread: session_dir of the latest recorder/status
+  std::string last_dataset_path_;  ///< executor thread: dataset of the last accepted ~/train
+  std::uint64_t refits_started_ = 0;  ///< executor thread; the candidate seed is seed + this
+  std::mutex model_mutex_;
+  std::optional<ddcnet::Model> current_model_;  ///< last model published (model_mutex_)
 };
 
 }  // namespace ddc::trainer

@@ -63,6 +63,12 @@ std::string dataset_id(const std::string& path, std::string_view bytes);
 Dataset load_dataset(const std::string& path, const ddcnet::NetworkShape& shape,
                      const ddcnet::TrainOptions& options);
 
+/// Reads a stream that may still be growing (a dataset_recorder session being recorded): as
+/// load_dataset, a torn last line is dropped, but any number of rows (even 0) is accepted —
+/// whether they are enough is the caller's decision (e.g. ddcnet::refit's).
+/// @throws DatasetError "path: reason" (missing file, bad header, a bad complete line).
+Dataset read_growing_stream(const std::string& path);
+
 /// FNV-1a 64 of @p bytes as 16 lower-case hex digits (the model's checksum on trainer/model).
 std::string checksum_hex(std::string_view bytes);
 

@@ -23,6 +23,20 @@ struct OscillationRule {
   int max_crossings = 4;
 };
 
+/// Closed-loop refit during each DDC evaluation run (beyond the paper, issue 7 item 4; see
+/// ddcnet/refit.hpp): every period_s of run time the model is retrained on the exploration
+/// stream plus the run's rows so far, and swapped in between ticks when it predicts the run's
+/// newest rows better. Off by default: the paper's method and its results stay unchanged.
+struct RefitConfig {
+  bool enabled = false;
+  double period_s = 2.0;           ///< run time between refits [s]
+  double window_s = 40.0;          ///< recent closed-loop rows used [s] (≥ run length = all of it)
+  int epochs = 100;                ///< candidate training epochs
+  double holdout_fraction = 0.5;   ///< newest fraction of the recent rows held out to compare
+  double margin = 0.05;            ///< relative improvement the candidate needs on the holdout
+  int min_windows = 5;             ///< holdout and recent training windows needed to refit
+};
+
 struct ExperimentConfig {
   std::uint64_t seed = 1;                        ///< master seed; every other seed derives from it
   double exploration_duration_s = 60.0;          ///< Random exploration length [s] (300 samples at 5 Hz)
@@ -47,6 +61,7 @@ struct ExperimentConfig {
   int past_commands = 0;                         ///< K commands sent before tick t in i_t
   int past_speeds = 0;                           ///< M speeds measured before tick t in i_t
   bool delta_output = false;                     ///< network predicts s_{t+k} − v_t
+  RefitConfig refit;                             ///< closed-loop refit (off)
   OscillationRule oscillation;                   ///< tune-pid's rejection rule
   int tune_grid_points = 5;                      ///< tune-pid: grid points per gain (log-spaced)
   int tune_refine_rounds = 4;                    ///< tune-pid: coordinate-search rounds after the grid
