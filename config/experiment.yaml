@@ -40,6 +40,7 @@ ddc_experiment:
       past_commands: 0         # K commands sent before tick t added to the initial state
       past_speeds: 0           # M speeds measured before tick t added to the initial state
       delta_output: false      # predict s_{t+k} - v_t instead of s_{t+k}
+      ensemble_members: 1      # networks (seeds training, +1, ...) whose mean prediction DDC uses; 1 = the paper's one
 
     # Beyond the paper (issue 7, item 4), off so the faithful method stays measurable:
     # closed-loop refit during each DDC run. Every period_s of run time DDC-Net is retrained

@@ -358,6 +358,27 @@ TEST(Experiment, OverlayReplacesProtocolAndControllerKeysAndRejectsUnknownOnes) 
   EXPECT_NE(o.err.find("ddc.offset_corection"), std::string::npos) << o.err;
 }
 
+TEST(Experiment, AnEnsembleTrainsItsMembersAndDrivesWithTheirMean) {
+  const Scratch scratch("ensemble");
+  const fs::path& dir = scratch.path();
+  const std::string overlay = (dir / "ensemble.yaml").string();
+  std::ofstream(overlay) << "ddc_experiment:\n  ros__parameters:\n    training:\n      ensemble_members: 2\n";
+  const std::string common = "run --no-plots --epochs 2 --seed 4";
+  const Outcome two = run(common + " --overlay " + overlay + " --out " + (dir / "e").string(), dir);
+  ASSERT_EQ(two.status, 0) << two.err;
+  EXPECT_NE(two.err.find("ensemble member 1"), std::string::npos) << two.err;
+  const auto member0 = ddc::ddcnet::load_model((dir / "e" / "model.ddcnet").string());
+  const auto member1 = ddc::ddcnet::load_model((dir / "e" / "model_member1.ddcnet").string());
+  EXPECT_NE(member0.metadata().seed, member1.metadata().seed) << "members differ by seed";
+  // The single-network run has the same member 0 but drives differently with the mean.
+  const Outcome one = run(common + " --out " + (dir / "s").string(), dir);
+  ASSERT_EQ(one.status, 0) << one.err;
+  EXPECT_EQ(slurp((dir / "s" / "model.ddcnet").string()), slurp((dir / "e" / "model.ddcnet").string()));
+  EXPECT_FALSE(fs::exists(dir / "s" / "model_member1.ddcnet"));
+  EXPECT_EQ(slurp((dir / "s" / "pid1_5kmh.csv").string()), slurp((dir / "e" / "pid1_5kmh.csv").string()));
+  EXPECT_NE(slurp((dir / "s" / "ddc_5kmh.csv").string()), slurp((dir / "e" / "ddc_5kmh.csv").string()));
+}
+
 TEST(Family, RunsEveryPlantSeedAndConfigWithRowsThatMatchASingleRun) {
   const Scratch scratch("family");
   const fs::path& dir = scratch.path();

@@ -127,6 +127,8 @@ ExperimentConfig declare_experiment_config(core::ParameterStore& store) {
     store.declare(std::move(d), c.delta_output);
     c.delta_output = store.get_as<bool>("training.delta_output");
   }
+  c.ensemble_members = static_cast<int>(integer(store, "training.ensemble_members", c.ensemble_members, 1, 16,
+                                                "beyond the paper: networks averaged by DDC (1 = one network)"));
   {
     RefitConfig& r = c.refit;
     core::ParameterDescriptor d = describe("refit.enabled", core::ParameterType::Bool,

@@ -15,6 +15,7 @@
 #include "ddc/control/random_explorer.hpp"
 #include "ddc/control/scheduled_explorer.hpp"
 #include "ddc/controller/ddc_controller.hpp"
+#include "ddc/ddcnet/ensemble.hpp"
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/refit.hpp"
 #include "ddc/ddcnet/stream.hpp"
@@ -283,6 +284,11 @@ ExperimentResult run_experiment(const ExperimentSetup& setup, const std::string&
   }
 
   // 2. Training on the recorded CSV, as the offline trainer would read it.
+  if (config.ensemble_members > 1 && config.refit.enabled) {
+    throw std::invalid_argument("training.ensemble_members = " + std::to_string(config.ensemble_members) +
+                                " with refit.enabled: refit of an ensemble is not supported");
+  }
+  std::vector<ddcnet::Model> ensemble_members;
   ddcnet::TrainResult training = [&] {
     const std::string csv_path = dir + "exploration.csv";
     const std::vector<ddcnet::StreamRow> stream =
@@ -313,6 +319,18 @@ ExperimentResult run_experiment(const ExperimentSetup& setup, const std::string&
     };
     ddcnet::TrainResult trained = ddcnet::train(stream, shape, options, on_epoch);
     ddcnet::save_model(trained.model, dir + "model.ddcnet");
+    // Beyond the paper: more members with the next seeds (member 0 is the model above).
+    ensemble_members.push_back(trained.model);
+    for (int k = 1; k < config.ensemble_members; ++k) {
+      ddcnet::TrainOptions member = options;
+      member.seed = options.seed + static_cast<std::uint64_t>(k);
+      ddcnet::TrainResult extra = ddcnet::train(stream, shape, member);
+      const std::string path = dir + "model_member" + std::to_string(k) + ".ddcnet";
+      ddcnet::save_model(extra.model, path);
+      say(progress, "training: ensemble member " + std::to_string(k) + ", test loss " +
+                        fixed(extra.best_test_loss, 4) + " -> " + path);
+      ensemble_members.push_back(std::move(extra.model));
+    }
     say(progress, "training: kept epoch " + std::to_string(trained.best_epoch) + ", test loss " +
                       fixed(trained.best_test_loss, 4) + " on " +
                       std::to_string(trained.train_windows) + " train / " +
@@ -328,7 +346,7 @@ ExperimentResult run_experiment(const ExperimentSetup& setup, const std::string&
   ddc_params.optimizer.seed = seeds.optimizer();
   control::Pid1 pid1(setup.controller.pid1);
   control::Pid2 pid2(setup.controller.pid2);
-  controller::DdcController ddc(result.training.model, ddc_params);
+  controller::DdcController ddc(ddcnet::Ensemble(std::move(ensemble_members)), ddc_params);
   control::Controller* const controllers[] = {&pid1, &pid2, &ddc};
   for (std::size_t ti = 0; ti < config.targets_kmh.size(); ++ti) {
     const double target = config.targets_kmh[ti];

@@ -61,6 +61,9 @@ struct ExperimentConfig {
   int past_commands = 0;                         ///< K commands sent before tick t in i_t
   int past_speeds = 0;                           ///< M speeds measured before tick t in i_t
   bool delta_output = false;                     ///< network predicts s_{t+k} − v_t
+  /// Networks trained with seeds training, training + 1, …; DDC uses their mean prediction
+  /// (PETS-style ensemble). 1 = the paper's single network.
+  int ensemble_members = 1;
   RefitConfig refit;                             ///< closed-loop refit (off)
   OscillationRule oscillation;                   ///< tune-pid's rejection rule
   int tune_grid_points = 5;                      ///< tune-pid: grid points per gain (log-spaced)
