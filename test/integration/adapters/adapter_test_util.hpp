@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "ddc/core/parameters.hpp"
 #include "ddc/core/runtime/context.hpp"
 #include "ddc/core/runtime/names.hpp"
 #include "ddc/core/runtime/pubsub.hpp"
@@ -29,6 +30,11 @@ bool eventually(Predicate done, std::chrono::milliseconds timeout = kSampleTimeo
     std::this_thread::sleep_for(2ms);
   }
   return true;
+}
+
+/// A parameter override for NodeOptions (source "test", as a --param would be "command line").
+inline core::ParameterOverride param(std::string name, core::ParameterValue value) {
+  return {core::Parameter{std::move(name), std::move(value)}, "test"};
 }
 
 /// A participant on loopback UDP only, on @p domain.

@@ -60,9 +60,7 @@ class TableFile {
   std::string path_;
 };
 
-core::ParameterOverride param(std::string name, core::ParameterValue value) {
-  return {core::Parameter{std::move(name), std::move(value)}, "test"};
-}
+using ddc::test::param;
 
 std::shared_ptr<MuscleActuatorAdapterNode> make_adapter(std::shared_ptr<core::Context> context, const std::string& name,
                                                         const std::string& table_path,

@@ -74,9 +74,7 @@ std::uint16_t free_udp_port() {
   return probe.local_port();
 }
 
-core::ParameterOverride param(std::string name, core::ParameterValue value) {
-  return {core::Parameter{std::move(name), std::move(value)}, "test"};
-}
+using ddc::test::param;
 
 std::vector<core::ParameterOverride> base_params() {
   return {param("dbc_file", config("coms.dbc")), param("checks_file", config("coms_checks.yaml")),
@@ -124,6 +122,15 @@ bool has_node_status(const DiagnosticArray& a, const std::string& node, const st
   return false;
 }
 
+/// The probe's reader matching a topic does not mean the node's writer has matched it yet: a
+/// best-effort sample sent before that is lost (the first frames of a test were, under load).
+/// A diagnostics sample from the configured node shows its writers reach the probe.
+bool node_reaches_probe(Collector<DiagnosticArray>& diagnostics, const std::string& node) {
+  return diagnostics.wait_for([&](const auto& a) { return has_node_status(a, node, "state", "inactive"); },
+                              test::kDiscoveryTimeout)
+      .has_value();
+}
+
 bool has_node_level(const DiagnosticArray& a, const std::string& node, std::uint8_t level) {
   for (const auto& s : a.status()) {
     if (s.name() == node && s.level() == level) return true;
@@ -156,6 +163,7 @@ TEST(VehicleCanAdapterNode, PublishesUdpFramesDropsABadChecksumGoesStaleAndRecov
   auto node = make_adapter(node_context, "vca_udp", {param("transport", "udp"), param("udp.port", std::int64_t{port})});
   ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
   ASSERT_TRUE(states.wait_matched()) << "vehicle/state not discovered within 10 s";
+  ASSERT_TRUE(node_reaches_probe(diagnostics, "vca_udp")) << "no diagnostics from the configured node";
   ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
 
   ComsEcu ecu;
@@ -208,12 +216,7 @@ TEST(VehicleCanAdapterNode, LogReplayGivesTheSameSamplesAndTheFilteredAccelerati
                            {param("transport", "log"), param("log.file", log_path), param("log.rate", 1.0)});
   ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
   ASSERT_TRUE(states.wait_matched()) << "vehicle/state not discovered within 10 s";
-  // The reader side matching does not mean the node's writer has matched the reader yet (a
-  // best-effort sample sent before that is lost, and the replay starts at activate): a
-  // diagnostics sample from the configured node shows its writers reach this participant.
-  ASSERT_TRUE(diagnostics.wait_for([](const auto& a) { return has_node_status(a, "vca_log", "state", "inactive"); },
-                                   test::kDiscoveryTimeout))
-      << "no diagnostics from the configured node";
+  ASSERT_TRUE(node_reaches_probe(diagnostics, "vca_log")) << "no diagnostics from the configured node";
   ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
 
   const std::vector<int> periods = good_periods();

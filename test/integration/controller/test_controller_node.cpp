@@ -57,9 +57,7 @@ constexpr auto kCallTimeout = 10s;
 
 std::string config(const char* name) { return std::string(DDC_CONFIG_DIR) + "/" + name; }
 
-core::ParameterOverride param(std::string name, core::ParameterValue value) {
-  return {core::Parameter{std::move(name), std::move(value)}, "test"};
-}
+using ddc::test::param;
 
 /// The shipped parameter file, then sim time and the test's overrides.
 std::vector<core::ParameterOverride> params(std::vector<core::ParameterOverride> extra) {

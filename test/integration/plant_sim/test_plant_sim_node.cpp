@@ -57,9 +57,7 @@ constexpr auto kLongWait = 20s;           // bound only; a loaded machine runs t
 
 std::string config(const char* name) { return std::string(DDC_CONFIG_DIR) + "/" + name; }
 
-core::ParameterOverride param(std::string name, core::ParameterValue value) {
-  return {core::Parameter{std::move(name), std::move(value)}, "test"};
-}
+using ddc::test::param;
 
 double seconds(const builtin_interfaces::msg::Time& t) { return static_cast<double>(core::from_time_msg(t)) * 1e-9; }
 

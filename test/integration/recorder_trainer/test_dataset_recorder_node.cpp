@@ -57,9 +57,7 @@ class Scratch {
   fs::path path_;
 };
 
-core::ParameterOverride param(std::string name, core::ParameterValue value) {
-  return {core::Parameter{std::move(name), std::move(value)}, "test"};
-}
+using ddc::test::param;
 
 /// Data lines of a CSV being written (complete lines minus the header).
 std::size_t data_lines(const std::string& path) {

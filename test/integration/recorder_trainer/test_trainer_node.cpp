@@ -56,9 +56,7 @@ class Scratch {
   fs::path path_;
 };
 
-core::ParameterOverride param(std::string name, core::ParameterValue value) {
-  return {core::Parameter{std::move(name), std::move(value)}, "test"};
-}
+using ddc::test::param;
 
 std::string bytes_of(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

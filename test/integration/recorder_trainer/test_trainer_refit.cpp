@@ -54,9 +54,7 @@ class Scratch {
   fs::path path_;
 };
 
-core::ParameterOverride param(std::string name, core::ParameterValue value) {
-  return {core::Parameter{std::move(name), std::move(value)}, "test"};
-}
+using ddc::test::param;
 
 /// A lag car (τ 1 s, 0.4 km/h per deg, 2 ticks dead time, 0.1 km/h noise) under commands that
 /// random-walk inside [low_deg, high_deg]: each command range is a regime of speeds a model

@@ -89,9 +89,7 @@ constexpr auto kPoll = 10ms;
 
 std::string config(const std::string& name) { return std::string(DDC_CONFIG_DIR) + "/" + name; }
 
-core::ParameterOverride param(std::string name, core::ParameterValue value) {
-  return {core::Parameter{std::move(name), std::move(value)}, "test"};
-}
+using ddc::test::param;
 
 /// The names of the overrides @p node did not declare ("" when it declared them all).
 std::string unused_overrides(const core::Node& node) {
