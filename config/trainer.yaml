@@ -9,6 +9,9 @@ trainer:
     model_file: ""              # a model published at activate (e.g. last run's), "" = none until trained
     horizon: 30                 # control ticks; N = 30 (paper, Sec. III): 6 s at 5 Hz
     hidden: [80, 50, 20]        # units; the paper's hidden layers
+    past_commands: 0            # ticks; beyond the paper: K past commands in the state (config/ddc_best.yaml uses 5)
+    past_speeds: 0              # ticks; beyond the paper: M past speeds in the state (ddc_best.yaml: 5)
+    delta_output: false         # beyond the paper: predict speed changes (ddc_best.yaml: true)
     epochs: 100                 # epochs; the paper's budget, used when a request says 0
     seed: 1                     # used when a request says 0; same seed and data → same model bit for bit
     batch_size: 32              # windows; lowest held-out loss in 100 epochs in ddcnet's tests (train.hpp)

@@ -50,6 +50,14 @@ void TrainerNode::declare_parameters() {
       ParameterSpec("hidden", "hidden layer widths (each linear, batch norm, sigmoid) [units]")
           .integer_range_of(1, 100000),
       {80, 50, 20});
+  // Beyond the paper (issue 7; defaults = the paper): the same keys as ddc_experiment's training.*.
+  declare<std::int64_t>(ParameterSpec("past_commands", "K commands before tick t in the initial state [ticks]")
+                            .integer_range_of(0, 100),
+                        0);
+  declare<std::int64_t>(ParameterSpec("past_speeds", "M speeds before tick t in the initial state [ticks]")
+                            .integer_range_of(0, 100),
+                        0);
+  declare<bool>(ParameterSpec("delta_output", "predict the speed change s_{t+k} - v_t instead of the speed"), false);
   declare<std::int64_t>(ParameterSpec("epochs", "training epochs when a request says 0 [epochs]")
                             .integer_range_of(1, 1000000),
                         100);
@@ -118,6 +126,10 @@ TrainerNode::CallbackReturn TrainerNode::on_configure(State) {
     shape.hidden.clear();
     for (const std::int64_t width : get<std::vector<std::int64_t>>("hidden")) shape.hidden.push_back(static_cast<int>(width));
     if (shape.hidden.empty()) throw TrainerError("hidden = []: needs at least one hidden layer");
+    shape.state_layout.past_commands = static_cast<int>(get<std::int64_t>("past_commands"));
+    shape.state_layout.past_speeds = static_cast<int>(get<std::int64_t>("past_speeds"));
+    shape.state_dim = shape.state_layout.state_dim();
+    shape.output_mode = get<bool>("delta_output") ? ddcnet::OutputMode::kDelta : ddcnet::OutputMode::kAbsolute;
     try {
       shape.validate();
     } catch (const ddcnet::DdcNetError& e) {

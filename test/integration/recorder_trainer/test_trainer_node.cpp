@@ -31,6 +31,7 @@ namespace State = ddc_msgs::msg::TrainerProgress_Constants;
 constexpr int kTrainDomain = 150;
 constexpr int kModelFileDomain = 151;
 constexpr int kShippedFileDomain = 152;
+constexpr int kShapeDomain = 153;
 
 constexpr int kRows = 300;
 constexpr std::uint32_t kEpochs = 5;
@@ -195,6 +196,31 @@ TEST(TrainerNode, PublishesTheModelFileAtActivateAndNamesBadPaths) {
   EXPECT_EQ(model->dataset_id(), d.id);
   ASSERT_TRUE(node->trigger(core::Transition::Deactivate).succeeded());
   EXPECT_TRUE(node->trigger(core::Transition::InactiveShutdown).succeeded());
+}
+
+TEST(TrainerNode, TrainsTheBeyondThePaperShapeItsParametersName) {
+  Scratch dir("trainer_shape");
+  test::write_stream(dir / "stream.csv", test::synthetic_stream(kRows));
+  auto node_context = ddc::test::loopback_context(kShapeDomain, "trainer");
+  auto probe_context = ddc::test::loopback_context(kShapeDomain, "probe");
+  Collector<Progress> progress(probe_context, "trainer/progress", core::qos::kEvent.with_depth(1000));
+  auto node = core::make_node<TrainerNode>(
+      node_context, core::NodeOptions{"trainer", {param("model_dir", dir / "models"), param("past_commands", std::int64_t{2}),
+                                                  param("past_speeds", std::int64_t{3}), param("delta_output", true)}});
+  ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
+  ASSERT_TRUE(progress.wait_matched()) << "trainer/progress not discovered within 10 s";
+  ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
+  core::Client<TrainRequest, TrainResponse> train(probe_context, "trainer/train");
+  ASSERT_TRUE(train.call(train_request(dir / "stream.csv", kEpochs), 10s).accepted());
+  const auto done = progress.wait_for([](const Progress& p) { return p.state() == State::STATE_DONE; }, kTrainingTimeout);
+  ASSERT_TRUE(done) << "the training did not finish";
+  const std::vector<std::string> models = files_in(dir / "models");
+  ASSERT_EQ(models.size(), 1u);
+  const ddcnet::Model model = ddcnet::load_model(models.front());
+  EXPECT_EQ(model.shape().state_layout.past_commands, 2);
+  EXPECT_EQ(model.shape().state_layout.past_speeds, 3);
+  EXPECT_EQ(model.shape().state_dim, 4 + 2 + 3);
+  EXPECT_EQ(model.shape().output_mode, ddcnet::OutputMode::kDelta);
 }
 
 TEST(TrainerNode, ConfiguresFromTheShippedParameterFile) {
