@@ -2,7 +2,7 @@
 # The command-line logic lives in ddc_train_cli so the unit tests can call it.
 add_library(ddc_train_cli STATIC src/cli.cpp)
 target_include_directories(ddc_train_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ddc_train_cli PUBLIC ddcnet_core PRIVATE ddc_warnings)
+target_link_libraries(ddc_train_cli PUBLIC ddcnet_core trainer_core PRIVATE ddc_warnings)
 
 add_executable(ddc_train src/main.cpp)
 target_link_libraries(ddc_train PRIVATE ddc_train_cli ddc_warnings)

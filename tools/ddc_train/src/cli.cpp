@@ -14,6 +14,7 @@
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/stream.hpp"
 #include "ddc/ddcnet/train.hpp"
+#include "ddc/trainer/training_job.hpp"
 
 namespace ddc::ddc_train {
 namespace {
@@ -71,15 +72,6 @@ Options parse(std::span<const std::string> args) {
   return o;
 }
 
-std::string utc_now() {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  std::ostringstream text;
-  text << std::put_time(&tm, "%Y-%m-%dT%H:%M:%SZ");
-  return text.str();
-}
-
 // File name plus a hash of the bytes, so a model names exactly the data it was fit on.
 std::string dataset_id(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -107,7 +99,8 @@ int run(std::span<const std::string> args, std::ostream& out, std::ostream& err)
     const std::vector<ddcnet::StreamRow> stream =
         ddcnet::read_stream_csv(options.dataset, static_cast<std::size_t>(shape.horizon) + 1);
     options.train.dataset_id = dataset_id(options.dataset);
-    options.train.created_utc = utc_now();
+    options.train.created_utc = trainer::utc_text(std::chrono::duration_cast<std::chrono::nanoseconds>(
+        std::chrono::system_clock::now().time_since_epoch()).count());
     const int epochs = options.train.epochs;
     const ddcnet::TrainResult result =
         ddcnet::train(stream, shape, options.train, [&](const ddcnet::EpochReport& r) {
