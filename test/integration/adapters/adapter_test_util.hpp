@@ -1,6 +1,9 @@
 #pragma once
 // Helpers for the adapter integration tests: loopback contexts, sample collectors, bounded waits.
+#include <unistd.h>
+
 #include <chrono>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -31,6 +34,28 @@ bool eventually(Predicate done, std::chrono::milliseconds timeout = kSampleTimeo
   }
   return true;
 }
+
+/// A fresh directory under the temp dir, per test process (ctest runs tests in parallel),
+/// removed with everything in it when the test ends.
+class Scratch {
+ public:
+  explicit Scratch(const std::string& name)
+      : path_(std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~Scratch() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+  std::string str() const { return path_.string(); }
+  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
 
 /// A parameter override for NodeOptions (source "test", as a --param would be "command line").
 inline core::ParameterOverride param(std::string name, core::ParameterValue value) {

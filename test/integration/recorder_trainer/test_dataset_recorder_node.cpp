@@ -39,23 +39,7 @@ constexpr std::int64_t kPeriodNs = 200'000'000;
 constexpr int kTicks = 20;
 constexpr int kInvalidFrom = 5, kInvalidTo = 7;  // ticks with vehicle/state valid = false
 
-class Scratch {
- public:
-  explicit Scratch(const std::string& name)
-      : path_(fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string str() const { return path_.string(); }
-  std::string operator/(const std::string& n) const { return (path_ / n).string(); }
-
- private:
-  fs::path path_;
-};
+using ddc::test::Scratch;
 
 using ddc::test::param;
 

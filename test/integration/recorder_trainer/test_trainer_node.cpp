@@ -39,23 +39,7 @@ constexpr std::uint64_t kSeed = 3;
 constexpr std::uint32_t kEndless = 1'000'000;  // epochs of a training that only a cancel ends
 constexpr auto kTrainingTimeout = 60s;         // 5 epochs take well under a second unloaded
 
-class Scratch {
- public:
-  explicit Scratch(const std::string& name)
-      : path_(fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string str() const { return path_.string(); }
-  std::string operator/(const std::string& n) const { return (path_ / n).string(); }
-
- private:
-  fs::path path_;
-};
+using ddc::test::Scratch;
 
 using ddc::test::param;
 
