@@ -5,7 +5,7 @@
 controller:
   ros__parameters:
     # --- the controller node only (ddc_experiment checks but ignores these) ---
-    mode: idle                 # idle | random | pid1 | pid2 | ddc; switchable at run time (ddc needs a model)
+    mode: idle                 # idle | random | pid1 | pid2 | ddc | scheduled; switchable at run time (ddc needs a model)
     target_kmh: 0.0            # km/h; constant target until controller/target sends a profile (0: a cold start asks for nothing)
     target_max_kmh: 20.0       # km/h; highest target accepted: twice the experiment's 10 km/h, far below the 60 km/h governor
     model_file: ""             # DDC-Net model to load at configure; "" = wait for trainer/model
@@ -15,6 +15,19 @@ controller:
     release_rate_dps: 200.0    # deg/s; release ramp towards u_min_deg: from u_max 50 deg it takes 0.25 s
     safety_rate_hz: 50.0       # Hz; staleness check and ramp update every 20 ms, so detection never waits for a 5 Hz tick
     arm_on_activate: false     # true only for simulations/tests: a cold-started controller waits for controller/rearm
+    # Mode scheduled (beyond the paper, DESIGN §5): the Random rule (random.* below) along a
+    # seeded target schedule; the values are control::ScheduledExplorer's defaults, the same as
+    # experiment.yaml's exploration.schedule.*. At budget_s the node goes idle by itself.
+    schedule:
+      levels_kmh: [0.0, 2.0, 5.0, 10.0, 15.0]  # km/h; standstill, creep, low and the high speeds the evaluation targets (<= target_max_kmh)
+      dwell_min_s: 4.0         # s; each level held U(4, 6) s: 20-30 ticks at 5 Hz, enough for the rule to settle near it
+      dwell_max_s: 6.0         # s
+      dwell_per_kmh_s: 0.4     # s per km/h; the rule drifts 2.5 deg/s, so high levels get longer (15 km/h: +6 s)
+      rest_s: 2.0              # s; target 0 after every non-zero level, so the next episode starts from rest
+      budget_s: 60.0           # s; the paper's data budget (300 samples at 5 Hz), then idle
+      seed: 1                  # level order and dwell times; a fixed seed makes a run repeatable
+      release_at_rest: true    # the foot leaves the throttle at each rest (command to random.initial_deg) and the car coasts
+      level_start_deg_per_kmh: 1.5  # deg per km/h; command restart at a level below the reference plant's ~2, so the rule climbs the rest
 
     # --- shared with ddc_experiment ---
     control_rate_hz: 5.0       # Hz; t_interval = 0.2 s (DESIGN §5)

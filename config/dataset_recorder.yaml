@@ -16,3 +16,6 @@ dataset_recorder:
     status_period_s: 1.0        # s; recorder/status at 1 Hz (DESIGN §4)
     controller_params_file: config/controller.yaml   # its values go into metadata.yaml ("" = none)
     controller_node_name: controller                 # the node key read from that file
+    coverage:                   # metadata.yaml's coverage (speed/command histograms, windows per speed band)
+      horizon: 30               # ticks; the trainer's horizon N (config/trainer.yaml), so the window counts are what it trains on
+      history_ticks: 0          # ticks; max(past_commands, past_speeds) of the trainer: 0 = the paper's state

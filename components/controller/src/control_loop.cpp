@@ -1,6 +1,7 @@
 #include "ddc/controller/control_loop.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <utility>
 
@@ -22,14 +23,26 @@ std::string fault_names(Faults faults) {
   return text;
 }
 
+/// The schedule's budget counts as over this close below it [s], so float noise in node
+/// times (ns → s) cannot add a step: budget_s at 5 Hz is exactly budget_s · 5 steps.
+constexpr double kBudgetTolerance_s = 1e-6;
+
+std::string seconds_text(double s) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g", s);
+  return buffer;
+}
+
 }  // namespace
 
 ControlLoop::ControlLoop(const ControllerParams& params, SafetyParams safety,
-                         const std::optional<ddcnet::Model>& model, Stopwatch stopwatch)
+                         const std::optional<ddcnet::Model>& model, Stopwatch stopwatch,
+                         const ScheduledModeParams& scheduled)
     : params_(params),
       pid1_(params.pid1),
       pid2_(params.pid2),
       random_(params.random),
+      scheduled_(scheduled_explorer_params(params.random, scheduled)),
       ddc_(model ? std::make_unique<DdcController>(*model, params.ddc) : nullptr),
       safety_(with_limits(safety, params)),
       ramp_(params.u_min_deg, safety.release_rate_dps),
@@ -41,6 +54,8 @@ control::Controller& ControlLoop::controller(Mode mode) {
   switch (mode) {
     case Mode::kRandom:
       return random_;
+    case Mode::kScheduled:
+      return scheduled_;
     case Mode::kPid1:
       return pid1_;
     case Mode::kPid2:
@@ -65,6 +80,7 @@ void ControlLoop::start(double now_s) {
   pid1_.reset();
   pid2_.reset();
   random_.reset();
+  scheduled_.reset();
   if (ddc_) ddc_->reset();
   reset_control();
   refresh(now_s);
@@ -132,6 +148,24 @@ void ControlLoop::reset_control() {
   if (mode_ != Mode::kIdle && (mode_ != Mode::kDdc || ddc_)) controller(mode_).reset();
   estimator_.reset();
   last_step_s_.reset();
+  schedule_start_s_.reset();
+}
+
+std::optional<double> ControlLoop::schedule_elapsed_s(double now_s) const {
+  if (mode_ != Mode::kScheduled || !schedule_start_s_) return std::nullopt;
+  return now_s - *schedule_start_s_;
+}
+
+bool ControlLoop::schedule_done(double now_s) {
+  const std::optional<double> elapsed_s = schedule_elapsed_s(now_s);
+  const double budget_s = scheduled_.params().schedule.budget_s;
+  if (!driving_ || !elapsed_s || *elapsed_s < budget_s - kBudgetTolerance_s) return false;
+  mode_ = Mode::kIdle;
+  reset_control();
+  push(LoopEvent::Kind::kScheduleDone, "scheduled exploration: budget of " + seconds_text(budget_s) +
+                                           " s done; mode scheduled -> idle (pedal released)");
+  refresh(now_s);  // driving stops: the release ramp starts from the last command
+  return true;
 }
 
 void ControlLoop::refresh(double now_s) {
@@ -158,6 +192,7 @@ void ControlLoop::refresh(double now_s) {
 
 TickResult ControlLoop::tick(double now_s) {
   refresh(now_s);
+  schedule_done(now_s);
   TickResult r;
   r.time_s = now_s;
   r.mode = mode_;
@@ -183,6 +218,7 @@ TickResult ControlLoop::tick(double now_s) {
       r.solve_time_us = static_cast<double>(t1_ns - t0_ns) / 1e3;
       r.stepped = true;
       last_step_s_ = now_s;
+      if (mode_ == Mode::kScheduled && !schedule_start_s_) schedule_start_s_ = now_s;
       if (mode_ == Mode::kDdc) {
         const DdcController::Solution& s = ddc_->last_solution();
         r.predicted_kmh = s.predicted_kmh;
@@ -194,6 +230,8 @@ TickResult ControlLoop::tick(double now_s) {
       r = TickResult{now_s, mode_, false, 0.0, targets_.front(), speed_kmh_.value_or(0.0), {}, 0.0, 0.0};
     }
   }
+  // The schedule's target of this tick (before its first step: the first segment's).
+  if (mode_ == Mode::kScheduled) r.target_kmh = scheduled_.current_target_kmh();
   if (!r.stepped) {
     r.command_deg = ramp_.value(now_s);
     if (ramp_.done(now_s)) ramp_pending_ = false;

@@ -112,7 +112,7 @@ core::SetResult ControllerNode::apply_parameters(const std::vector<core::Paramet
     if (p.name == "mode") {
       const std::string& name = std::get<std::string>(p.value);
       mode = parse_mode(name);
-      if (!mode) return {false, "mode = '" + name + "': must be one of idle, random, pid1, pid2, ddc"};
+      if (!mode) return {false, "mode = '" + name + "': must be one of " + kModeNames};
       if (loop_) {
         if (const auto refusal = loop_->switch_refusal(*mode)) return {false, *refusal};
       }
@@ -151,7 +151,7 @@ ControllerNode::CallbackReturn ControllerNode::on_configure(State) {
       source = node.model_file;
     }
     try {
-      loop_.emplace(params, node.safety, model, steady_ns);
+      loop_.emplace(params, node.safety, model, steady_ns, node.scheduled);
     } catch (const control::ControlError& e) {
       throw control::ControlError("model_file = '" + node.model_file + "': " + e.what());
     }
@@ -390,6 +390,7 @@ void ControllerNode::drain_events() {
       case LoopEvent::Kind::kArmed:
       case LoopEvent::Kind::kModeSwitched:
       case LoopEvent::Kind::kModel:
+      case LoopEvent::Kind::kScheduleDone:
         log().info(e.text);
         break;
     }
@@ -420,11 +421,19 @@ void ControllerNode::report() {
     message = "armed, mode " + std::string(mode_name(loop_->mode()));
   }
   const double now = now_s();
+  const bool scheduled = loop_->mode() == Mode::kScheduled;
+  const std::optional<double> elapsed_s = loop_->schedule_elapsed_s(now);
+  const double target_kmh =
+      scheduled ? loop_->scheduled_explorer().current_target_kmh() : loop_->target().at(now);
   set_diagnostic(level, std::move(message),
                  {{"mode", std::string(mode_name(loop_->mode()))},
                   {"armed", loop_->armed() ? "true" : "false"},
                   {"fault", fault_list(faults)},
-                  {"target_kmh", fixed(loop_->target().at(now), 3)},
+                  {"target_kmh", fixed(target_kmh, 3)},
+                  {"schedule", !scheduled ? "off"
+                               : elapsed_s ? fixed(*elapsed_s, 1) + " of " +
+                                                 fixed(loop_->scheduled_explorer().params().schedule.budget_s, 1) + " s"
+                                           : "not started"},
                   {"command_deg", fixed(last_command_deg_, 3)},
                   {"last_solve_time_us", fixed(last_solve_time_us_, 1)},
                   {"model", model_source_},

@@ -70,6 +70,21 @@ bool declare_bool(Target target, std::string name, bool default_value,
   return store.get_as<bool>(key);
 }
 
+/// Declares a double array with every element in [from, to] and returns its value.
+std::vector<double> declare_doubles(Target target, std::string name, std::vector<double> default_value,
+                                    double from, double to, std::string description) {
+  if (target.declaring == nullptr) return target.store.get_as<std::vector<double>>(name);
+  core::ParameterStore& store = *target.declaring;
+  core::ParameterDescriptor descriptor;
+  descriptor.name = std::move(name);
+  descriptor.type = core::ParameterType::DoubleArray;
+  descriptor.description = std::move(description);
+  descriptor.floating_point_range = core::FloatingPointRange{from, to, 0.0};
+  const std::string key = descriptor.name;
+  store.declare(std::move(descriptor), std::move(default_value));
+  return store.get_as<std::vector<double>>(key);
+}
+
 int declare_count(Target store, std::string name, int default_value,
                   std::string description) {
   return static_cast<int>(declare_integer(store, std::move(name), default_value, 1, 100000,
@@ -208,7 +223,7 @@ ControllerNodeParams node_params(Target store) {
   ControllerNodeParams p;
   p.mode = declare_string(store, "mode", p.mode,
                           "control mode; switchable at run time (ddc needs a model)",
-                          "one of idle, random, pid1, pid2, ddc");
+                          std::string("one of ") + kModeNames);
   p.target_kmh = declare_double(store, "target_kmh", p.target_kmh, 0.0, 60.0,
                                 "constant speed target [km/h]; a new value replaces the profile");
   p.target_max_kmh = declare_double(store, "target_max_kmh", p.target_max_kmh, 0.0, 60.0,
@@ -230,8 +245,33 @@ ControllerNodeParams node_params(Target store) {
   safety.arm_on_activate = declare_bool(store, "arm_on_activate", safety.arm_on_activate,
                                         "arm without an operator once data is fresh (simulations)");
 
+  // Mode scheduled: the ranges of ddc_experiment's exploration.schedule.* (budget_s as its
+  // exploration.duration_s, seed as random.seed).
+  ScheduledModeParams& scheduled = p.scheduled;
+  control::TargetScheduleParams& schedule = scheduled.schedule;
+  schedule.levels_kmh = declare_doubles(store, "schedule.levels_kmh", schedule.levels_kmh, 0.0, 60.0,
+                                        "mode scheduled: target levels [km/h], 0 = standstill");
+  schedule.dwell_min_s = declare_double(store, "schedule.dwell_min_s", schedule.dwell_min_s, 0.2, 600.0,
+                                        "mode scheduled: shortest dwell of a level [s]");
+  schedule.dwell_max_s = declare_double(store, "schedule.dwell_max_s", schedule.dwell_max_s, 0.2, 600.0,
+                                        "mode scheduled: longest dwell of a level [s]");
+  schedule.dwell_per_kmh_s = declare_double(store, "schedule.dwell_per_kmh_s", schedule.dwell_per_kmh_s, 0.0,
+                                            60.0, "mode scheduled: extra dwell per km/h of the level [s]");
+  schedule.rest_s = declare_double(store, "schedule.rest_s", schedule.rest_s, 0.0, 600.0,
+                                   "mode scheduled: target-0 segment after each non-zero level [s]");
+  schedule.budget_s = declare_double(store, "schedule.budget_s", schedule.budget_s, 1.0, 3600.0,
+                                     "mode scheduled: exploration length [s]; then the node goes idle");
+  schedule.seed = declare_seed(store, "schedule.seed", schedule.seed,
+                               "mode scheduled: seed of the level order and dwell times");
+  scheduled.release_at_rest =
+      declare_bool(store, "schedule.release_at_rest", scheduled.release_at_rest,
+                   "mode scheduled: command back to random.initial_deg at each rest");
+  scheduled.level_start_deg_per_kmh =
+      declare_double(store, "schedule.level_start_deg_per_kmh", scheduled.level_start_deg_per_kmh, 0.0, 10.0,
+                     "mode scheduled: command restart at a level, per km/h above random.initial_deg [deg]");
+
   if (!parse_mode(p.mode)) {
-    throw control::ControlError("mode = '" + p.mode + "': must be one of idle, random, pid1, pid2, ddc");
+    throw control::ControlError("mode = '" + p.mode + "': must be one of " + kModeNames);
   }
   if (p.joint_name.empty()) throw control::ControlError("joint_name = '': must name the joint");
   if (p.target_kmh > p.target_max_kmh) {
@@ -239,10 +279,28 @@ ControllerNodeParams node_params(Target store) {
                                 ": must be <= target_max_kmh = " + std::to_string(p.target_max_kmh));
   }
   safety.validate();
+  schedule.validate();  // names "schedule.<field>", as the parameters
+  for (std::size_t i = 0; i < schedule.levels_kmh.size(); ++i) {
+    if (schedule.levels_kmh[i] > p.target_max_kmh) {
+      throw control::ControlError("schedule.levels_kmh[" + std::to_string(i) + "] = " +
+                                  std::to_string(schedule.levels_kmh[i]) + ": must be <= target_max_kmh = " +
+                                  std::to_string(p.target_max_kmh));
+    }
+  }
   return p;
 }
 
 }  // namespace
+
+control::ScheduledExplorerParams scheduled_explorer_params(const control::RandomExplorerParams& random,
+                                                           const ScheduledModeParams& scheduled) {
+  control::ScheduledExplorerParams p;
+  p.random = random;
+  p.schedule = scheduled.schedule;
+  p.release_at_rest = scheduled.release_at_rest;
+  p.level_start_deg_per_kmh = scheduled.level_start_deg_per_kmh;
+  return p;
+}
 
 ControllerParams declare_controller_params(core::ParameterStore& store) {
   return controller_params(Target::declare(store));

@@ -2,7 +2,8 @@
 
 namespace ddc::controller {
 namespace {
-constexpr Mode kModes[] = {Mode::kIdle, Mode::kRandom, Mode::kPid1, Mode::kPid2, Mode::kDdc};
+constexpr Mode kModes[] = {Mode::kIdle, Mode::kRandom, Mode::kPid1, Mode::kPid2, Mode::kDdc,
+                           Mode::kScheduled};
 }  // namespace
 
 std::string_view mode_name(Mode mode) {
@@ -17,6 +18,8 @@ std::string_view mode_name(Mode mode) {
       return "pid2";
     case Mode::kDdc:
       return "ddc";
+    case Mode::kScheduled:
+      return "scheduled";
   }
   return "idle";
 }

@@ -1,6 +1,8 @@
 #include "ddc/dataset_recorder/dataset_recorder_node.hpp"
 
 #include <exception>
+#include <sstream>
+#include <string>
 #include <utility>
 
 #include "ddc/core/runtime/convert.hpp"
@@ -104,6 +106,14 @@ void DatasetRecorderNode::declare_parameters() {
                        "");
   declare<std::string>(ParameterSpec("controller_node_name", "node key to read in controller_params_file"),
                        "controller");
+  declare<std::int64_t>(ParameterSpec("coverage.horizon", "metadata coverage: window t exists for t < rows - horizon, "
+                                                          "as the trainer's horizon N [control ticks]")
+                            .integer_range_of(1, 1000),
+                        30);
+  declare<std::int64_t>(ParameterSpec("coverage.history_ticks", "metadata coverage: first window at t = this, "
+                                                                "max(past_commands, past_speeds) of the trainer [ticks]")
+                            .integer_range_of(0, 100),
+                        0);
 }
 
 DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_configure(State) {
@@ -116,6 +126,8 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_configure(State) {
     o.stream.max_state_age_s = get<double>("max_state_age_s");
     o.stream.gap_periods = get<double>("gap_periods");
     o.metadata_period_s = get<double>("metadata_period_s");
+    o.coverage.horizon = static_cast<int>(get<std::int64_t>("coverage.horizon"));
+    o.coverage.history_ticks = static_cast<int>(get<std::int64_t>("coverage.history_ticks"));
     o.controller_params_file = get<std::string>("controller_params_file");
     if (!o.controller_params_file.empty()) {
       o.controller_parameters = load_node_parameters(o.controller_params_file, get<std::string>("controller_node_name"));
@@ -215,12 +227,22 @@ void DatasetRecorderNode::stop_io() {
 void DatasetRecorderNode::stop_session() {
   if (!recorder_ || !recorder_->recording()) return;
   const std::string dir = recorder_->stats().session_dir;
+  const control::Coverage coverage = recorder_->coverage();  // stop() adds no rows
   try {
     recorder_->stop(now_ns());
     log().info("closed " + dir);
+    log_coverage(coverage);
   } catch (const std::exception& e) {
     on_write_failure(e.what());
   }
+}
+
+void DatasetRecorderNode::log_coverage(const control::Coverage& coverage) const {
+  // One log line per table line: the logger escapes newlines inside a message.
+  log().info("stream coverage (rows by speed band and command bin, windows of horizon " +
+             std::to_string(get<std::int64_t>("coverage.horizon")) + "):");
+  std::istringstream table(coverage.to_text());
+  for (std::string line; std::getline(table, line);) log().info("  " + line);
 }
 
 void DatasetRecorderNode::release() {
@@ -252,7 +274,11 @@ RecordResponse DatasetRecorderNode::on_record(const RecordRequest& request) {
     }
     if (command == "split") {
       if (!recorder_->recording()) return reply(request, false, "split: no session is recording", "");
+      const std::string closed = recorder_->stats().session_dir;
+      const control::Coverage coverage = recorder_->coverage();
       const std::string dir = recorder_->split(now_ns(), wall_now_ns());
+      log().info("split: closed " + closed);
+      log_coverage(coverage);
       log().info("split: recording " + dir);
       report("split");
       return reply(request, true, "", dir);

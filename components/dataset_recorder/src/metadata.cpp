@@ -40,7 +40,50 @@ NamedValues map_of(const YAML::Node& node, const std::string& key, const std::st
   return values;
 }
 
+control::Histogram histogram_of(const YAML::Node& coverage, const std::string& key, const std::string& source) {
+  const YAML::Node node = require(coverage, key, source);
+  const std::string where = "coverage." + key;
+  if (!node.IsMap()) throw RecorderError(source + ": key '" + where + "' is not a map");
+  control::Histogram h;
+  try {
+    h.edges = require(node, "edges", source).as<std::vector<double>>();
+    h.counts = require(node, "counts", source).as<std::vector<long>>();
+  } catch (const YAML::Exception& e) {
+    throw RecorderError(source + ": key '" + where + "': " + e.what());
+  }
+  h.below = value_of<long>(node, "below", source);
+  h.above = value_of<long>(node, "above", source);
+  if (!h.edges.empty() && h.counts.size() + 1 != h.edges.size()) {
+    throw RecorderError(source + ": key '" + where + "': " + std::to_string(h.counts.size()) + " counts for " +
+                        std::to_string(h.edges.size()) + " edges (needs edges - 1)");
+  }
+  return h;
+}
+
+control::Coverage coverage_of(const YAML::Node& root, const std::string& source) {
+  control::Coverage c;
+  const YAML::Node node = root["coverage"];
+  if (!node) return c;  // an older session
+  if (!node.IsMap()) throw RecorderError(source + ": key 'coverage' is not a map");
+  c.rows = value_of<long>(node, "rows", source);
+  c.windows = value_of<long>(node, "windows", source);
+  c.speed_kmh = histogram_of(node, "speed_kmh", source);
+  c.command_deg = histogram_of(node, "command_deg", source);
+  c.window_speed_kmh = histogram_of(node, "window_speed_kmh", source);
+  return c;
+}
+
+/// Indent of the `coverage:` mapping's keys in metadata.yaml.
+constexpr int kCoverageIndent = 2;
+
 }  // namespace
+
+bool SessionCoverage::operator==(const SessionCoverage& other) const {
+  const control::Coverage& a = value;
+  const control::Coverage& b = other.value;
+  return a.rows == b.rows && a.windows == b.windows && a.speed_kmh == b.speed_kmh &&
+         a.command_deg == b.command_deg && a.window_speed_kmh == b.window_speed_kmh;
+}
 
 std::string to_yaml(const SessionMetadata& m) {
   YAML::Emitter out;
@@ -73,6 +116,8 @@ std::string to_yaml(const SessionMetadata& m) {
   out << YAML::EndMap;
   std::string text = out.c_str();
   text.push_back('\n');
+  // Coverage's own YAML text (numbers that round-trip exactly), as the last top-level key.
+  text += "coverage:\n" + m.coverage.value.to_yaml(kCoverageIndent);
   return text;
 }
 
@@ -106,6 +151,7 @@ SessionMetadata parse_metadata(const std::string& text, const std::string& sourc
   m.controller_params_file = value_of<std::string>(root, "controller_params_file", source);
   m.controller_parameters = map_of(root, "controller_parameters", source);
   m.recorder_parameters = map_of(root, "recorder_parameters", source);
+  m.coverage.value = coverage_of(root, source);
   return m;
 }
 

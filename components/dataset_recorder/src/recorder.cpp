@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <ctime>
 #include <filesystem>
 #include <system_error>
@@ -69,6 +70,11 @@ Recorder::Recorder(RecorderOptions options) : options_(std::move(options)), buil
   }
   if (!(options_.metadata_period_s > 0) || !std::isfinite(options_.metadata_period_s)) {
     throw RecorderError("metadata_period_s = " + format_double(options_.metadata_period_s) + ": must be > 0");
+  }
+  try {
+    options_.coverage.validate();
+  } catch (const std::exception& e) {
+    throw RecorderError(e.what());  // "coverage.horizon = 0: must be >= 1"
   }
   check_root_dir(options_.root_dir);
 }
@@ -190,6 +196,12 @@ void Recorder::on_joint_command(std::int64_t receive_ns, const JointCommandSampl
     session_->stream->append(*row);
   } catch (const std::exception& e) {
     fail(e.what());
+    return;
+  }
+  // 5 Hz rows: a few kB per hour, so the coverage never has to re-read stream.csv.
+  if (std::isfinite(row->velocity_kmh) && std::isfinite(row->command_deg)) {
+    session_->speeds_kmh.push_back(row->velocity_kmh);
+    session_->commands_deg.push_back(row->command_deg);
   }
 }
 
@@ -278,6 +290,7 @@ SessionMetadata Recorder::metadata(std::int64_t now_ns, const std::string& state
       m.topics.push_back({std::string(kTopics[i].topic), std::string(kTopics[i].file), session_->logs[i]->lines()});
     }
   }
+  m.coverage.value = coverage();
   m.stream_rows = builder_.rows();
   m.rows_without_target = builder_.rows_without_target();
   const StreamSkips& k = builder_.skips();
@@ -288,6 +301,12 @@ SessionMetadata Recorder::metadata(std::int64_t now_ns, const std::string& state
                       {"empty_command", std::to_string(k.empty_command)},
                       {"time_not_increasing", std::to_string(k.time_not_increasing)}};
   return m;
+}
+
+control::Coverage Recorder::coverage() const {
+  // The params were validated at construction and the columns hold finite values only.
+  if (!session_) return control::coverage({}, {}, options_.coverage);
+  return control::coverage(session_->speeds_kmh, session_->commands_deg, options_.coverage);
 }
 
 }  // namespace ddc::dataset_recorder

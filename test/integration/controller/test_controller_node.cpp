@@ -10,10 +10,12 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "adapter_test_util.hpp"
+#include "ddc/control/scheduled_explorer.hpp"
 #include "ddc/controller/controller_node.hpp"
 #include "ddc/core/parameter_file.hpp"
 #include "ddc/core/runtime/convert.hpp"
@@ -34,7 +36,7 @@ using Trigger_Request = ddc_srvs::srv::Trigger_Request;
 using Trigger_Response = ddc_srvs::srv::Trigger_Response;
 namespace Level = diagnostic_msgs::msg::DiagnosticStatus_Constants;
 
-// Domains 170–177 are this file's.
+// Domains 170–178 and 200–202 are this file's.
 constexpr int kLifecycleDomain = 170;
 constexpr int kConfigureDomain = 171;
 constexpr int kStaleDomain = 172;
@@ -44,6 +46,10 @@ constexpr int kModelDomain = 175;
 constexpr int kShippedFileDomain = 176;
 constexpr int kTargetDomain = 177;
 constexpr int kDeactivateDomain = 178;
+// Mode scheduled (issue 7): domains 200–202.
+constexpr int kScheduledDomain = 200;
+constexpr int kScheduledSafetyDomain = 201;
+constexpr int kScheduledConfigureDomain = 202;
 
 constexpr std::int64_t kStepNs = 20'000'000;  // the test's sim step: one safety period
 constexpr double kStepS = 0.02;
@@ -531,6 +537,187 @@ TEST(ControllerNode, ConfiguresFromTheShippedParameterFile) {
   EXPECT_TRUE(r.succeeded()) << r.reason;
   EXPECT_EQ(node->get<std::string>("mode"), "idle");
   EXPECT_FALSE(node->get<bool>("arm_on_activate")) << "the shipped file must not auto-arm";
+}
+
+// --- mode scheduled ------------------------------------------------------------------------
+
+constexpr double kShortBudgetS = 8.0;
+
+/// Mode scheduled with short dwells and an 8 s budget, so the test sees several segments and
+/// the end of the budget.
+std::vector<core::ParameterOverride> scheduled(std::vector<core::ParameterOverride> extra = {}) {
+  std::vector<core::ParameterOverride> p = {
+      param("mode", std::string("scheduled")), param("arm_on_activate", true),
+      param("schedule.dwell_min_s", 1.0),      param("schedule.dwell_max_s", 2.0),
+      param("schedule.dwell_per_kmh_s", 0.1),  param("schedule.rest_s", 1.0),
+      param("schedule.budget_s", kShortBudgetS), param("schedule.seed", std::int64_t{5})};
+  p.insert(p.end(), extra.begin(), extra.end());
+  return p;
+}
+
+/// The schedule those parameters make (the shipped levels).
+std::vector<control::TargetSegment> short_schedule() {
+  control::TargetScheduleParams p;
+  p.dwell_min_s = 1.0;
+  p.dwell_max_s = 2.0;
+  p.dwell_per_kmh_s = 0.1;
+  p.rest_s = 1.0;
+  p.budget_s = kShortBudgetS;
+  p.seed = 5;
+  return control::make_target_schedule(p);
+}
+
+double schedule_target(const std::vector<control::TargetSegment>& segments, double elapsed_s) {
+  for (const control::TargetSegment& s : segments) {
+    if (elapsed_s >= s.start_s && elapsed_s < s.end_s) return s.target_kmh;
+  }
+  return segments.back().target_kmh;
+}
+
+/// Stamp [ns] of the first joint command after @p after_s that left u_min: the schedule's
+/// first step (the Random rule starts from random.initial_deg = 12 deg, and before it only
+/// u_min goes out). From the commands (reliable), not the status (best effort). -1 if none.
+std::int64_t first_step_ns(Rig& rig, double after_s) {
+  for (const JointCommand& c : rig.commands.samples()) {
+    if (stamp_s(c.stamp()) > after_s + 1e-9 && c.position_deg().at(0) > kUMinDeg) return core::from_time_msg(c.stamp());
+  }
+  return -1;
+}
+
+/// Seconds from @p from_ns to a status's stamp, from the integer stamps (exact for ticks on
+/// the same ns; a difference of two products ns · 1e-9 may be contracted into an FMA and come
+/// out as -4e-17 instead of 0).
+double elapsed_s(const ControllerStatus& s, std::int64_t from_ns) {
+  return static_cast<double>(core::from_time_msg(s.stamp()) - from_ns) * 1e-9;
+}
+
+TEST(ControllerNode, ScheduledExploresAlongTheScheduleAndGoesIdleAfterTheBudget) {
+  const std::vector<control::TargetSegment> segments = short_schedule();
+  ASSERT_GE(segments.size(), 4u) << "a meaningful schedule";
+  Rig rig(kScheduledDomain, scheduled());
+  rig.bring_up();
+  const double start_s = rig.now_s();
+  rig.run_for(kShortBudgetS + 1.6);
+  ASSERT_TRUE(eventually([&] { return rig.status_after(rig.now_s() - 0.3).size() >= 1; }));
+
+  const std::vector<ControllerStatus> statuses = rig.status_after(start_s);
+  const std::int64_t t0_ns = first_step_ns(rig, start_s);
+  ASSERT_GT(t0_ns, 0) << "mode scheduled never commanded";
+  const double t0 = static_cast<double>(t0_ns) * 1e-9;
+  int steps = 0;
+  int idle_after = 0;
+  std::set<double> targets;
+  for (const ControllerStatus& s : statuses) {
+    const double elapsed = elapsed_s(s, t0_ns);
+    if (elapsed < 0) continue;
+    if (elapsed < kShortBudgetS - 1e-6) {
+      ASSERT_EQ(s.mode(), "scheduled") << "at " << elapsed << " s of the schedule";
+      EXPECT_EQ(s.target_kmh(), schedule_target(segments, elapsed)) << "at " << elapsed << " s of the schedule";
+      EXPECT_GE(s.command_deg(), 0.0);
+      EXPECT_LE(s.command_deg(), 50.0);
+      targets.insert(s.target_kmh());
+      ++steps;
+    } else {
+      EXPECT_EQ(s.mode(), "idle") << "still exploring " << elapsed << " s after the schedule's start";
+      ++idle_after;
+    }
+  }
+  std::cout << "[ measured ] scheduled: " << steps << " ticks in the " << kShortBudgetS << " s budget, "
+            << targets.size() << " distinct targets, then " << idle_after << " idle ticks\n";
+  EXPECT_GE(steps, 36) << "40 ticks in 8 s at 5 Hz (status is best effort)";
+  EXPECT_LE(steps, 40) << "no tick beyond the budget";
+  EXPECT_GE(targets.size(), 3u) << "standstill and several levels";
+  EXPECT_GE(idle_after, 5);
+  // The pedal is released through the ramp: only u_min once it is over (0.25 s from 50 deg).
+  ASSERT_TRUE(rig.command_seen(t0 + kShortBudgetS - 1e-6, [](double u) { return u == kUMinDeg; }));
+  const auto released = rig.commands_after(t0 + kShortBudgetS + 0.3);
+  ASSERT_FALSE(released.empty());
+  for (const auto& [t, u] : released) EXPECT_EQ(u, kUMinDeg) << "pressed at " << t << " s after the budget";
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    for (const auto& s : a.status()) {
+      if (s.name() == "controller" && test::diagnostic_value(s, "mode") == "idle" && s.level() == Level::OK) return true;
+    }
+    return false;
+  })) << "diagnostics do not say idle";
+
+  // Setting mode scheduled again starts another round from the schedule's start.
+  const core::SetResult again = rig.node->parameters().set({{"mode", std::string("scheduled")}});
+  ASSERT_TRUE(again.successful) << again.reason;
+  const double again_s = rig.now_s();
+  rig.run_for(1.0);
+  ASSERT_TRUE(eventually([&] { return rig.status_after(again_s + 0.7).size() >= 1; }));
+  const std::vector<ControllerStatus> second = rig.status_after(again_s);
+  const std::int64_t t1_ns = first_step_ns(rig, again_s);
+  ASSERT_GT(t1_ns, 0) << "the second round did not start";
+  int second_steps = 0;
+  for (const ControllerStatus& s : second) {
+    if (elapsed_s(s, t1_ns) < 0) continue;
+    EXPECT_EQ(s.mode(), "scheduled");
+    EXPECT_EQ(s.target_kmh(), schedule_target(segments, elapsed_s(s, t1_ns)));
+    ++second_steps;
+  }
+  EXPECT_GE(second_steps, 3);
+}
+
+TEST(ControllerNode, ScheduledIsReleasedOnStaleDataAndOnEStop) {
+  Rig rig(kScheduledSafetyDomain, {param("mode", std::string("scheduled")), param("arm_on_activate", true)});
+  rig.bring_up();  // the shipped schedule: 60 s, longer than this test
+  const double start_s = rig.now_s();
+  rig.run_for(2.0);
+  ASSERT_TRUE(rig.command_seen(start_s, [](double u) { return u > kUMinDeg; })) << "not exploring";
+
+  // vehicle/state stops: released to u_min within the stale timeout and one control period.
+  rig.run_for(1.0, /*vehicle=*/false);
+  const double last_s = rig.last_vehicle_s();
+  ASSERT_TRUE(rig.command_seen(last_s, [](double u) { return u == kUMinDeg; })) << "never released to u_min";
+  double reached_s = 0;
+  for (const auto& [t, u] : rig.commands_after(last_s)) {
+    if (u == kUMinDeg) {
+      reached_s = t;
+      break;
+    }
+  }
+  EXPECT_GT(reached_s, last_s + kStaleTimeoutS) << "released before the timeout";
+  EXPECT_LE(reached_s, last_s + kStaleTimeoutS + kControlPeriodS + 1e-6);
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    return has_status(a, Level::ERROR, "vehicle/state stale");
+  }));
+  const double resumed_s = rig.now_s();
+  rig.run_for(1.0);
+  for (const auto& [t, u] : rig.commands_after(resumed_s)) EXPECT_EQ(u, kUMinDeg) << "pressed at " << t << " s";
+
+  // Re-armed: exploring again; then the e-stop releases it.
+  ASSERT_TRUE(rig.rearm().success());
+  const double rearmed_s = rig.now_s();
+  rig.run_for(1.0);
+  ASSERT_TRUE(rig.command_seen(rearmed_s, [](double u) { return u > kUMinDeg; })) << "no exploring after rearm";
+  ASSERT_TRUE(rig.e_stop().success());
+  const double stopped_s = rig.now_s();
+  rig.run_for(1.0);
+  const auto after = rig.commands_after(stopped_s + 0.3);
+  ASSERT_FALSE(after.empty());
+  for (const auto& [t, u] : after) EXPECT_EQ(u, kUMinDeg) << "pressed at " << t << " s after the e-stop";
+  for (const ControllerStatus& s : rig.status_after(stopped_s + 0.3)) {
+    EXPECT_EQ(s.mode(), "scheduled") << "a release is not a mode change";
+    EXPECT_EQ(s.command_deg(), kUMinDeg);
+  }
+}
+
+TEST(ControllerNode, ScheduledConfigureFailsNamingABadScheduleParameter) {
+  Rig rig(kScheduledConfigureDomain, scheduled({param("schedule.dwell_min_s", 7.0)}));  // > dwell_max_s 2
+  const core::TransitionResult r = rig.node->trigger(core::Transition::Configure);
+  EXPECT_FALSE(r.succeeded());
+  EXPECT_EQ(rig.node->state(), core::State::Unconfigured);
+  EXPECT_NE(r.reason.find("schedule.dwell_min_s"), std::string::npos) << r.reason;
+  ASSERT_TRUE(rig.node->parameters().set({{"schedule.dwell_min_s", 1.0}}).successful);
+  const core::SetResult high = rig.node->parameters().set({{"schedule.levels_kmh", std::vector<double>{0.0, 30.0}}});
+  ASSERT_TRUE(high.successful) << high.reason;
+  const core::TransitionResult above = rig.node->trigger(core::Transition::Configure);
+  EXPECT_FALSE(above.succeeded());
+  EXPECT_NE(above.reason.find("schedule.levels_kmh[1]"), std::string::npos) << above.reason;
+  ASSERT_TRUE(rig.node->parameters().set({{"schedule.levels_kmh", std::vector<double>{0.0, 5.0}}}).successful);
+  const core::TransitionResult ok = rig.node->trigger(core::Transition::Configure);
+  EXPECT_TRUE(ok.succeeded()) << ok.reason;
 }
 
 }  // namespace

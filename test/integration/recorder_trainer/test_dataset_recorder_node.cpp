@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "adapter_test_util.hpp"
+#include "ddc/control/coverage.hpp"
 #include "ddc/core/parameter_file.hpp"
 #include "ddc/core/runtime/convert.hpp"
 #include "ddc/dataset_recorder/dataset_recorder_node.hpp"
@@ -38,6 +39,7 @@ constexpr std::int64_t kSimStartNs = 1000'000'000'000;  // 1000 s of sim time
 constexpr std::int64_t kPeriodNs = 200'000'000;
 constexpr int kTicks = 20;
 constexpr int kInvalidFrom = 5, kInvalidTo = 7;  // ticks with vehicle/state valid = false
+constexpr int kCoverageHorizon = 5;              // the session test's coverage.horizon [ticks]
 
 using ddc::test::Scratch;
 
@@ -131,7 +133,8 @@ TEST(DatasetRecorderNode, RecordsTheTopicsIntoASessionAndServesRecord) {
   auto node = core::make_node<DatasetRecorderNode>(
       node_context, core::NodeOptions{"dataset_recorder",
                                       {param("root_dir", root.str()), param("use_sim_time", true),
-                                       param("session_prefix", "it_"), param("metadata_period_s", 0.5)}});
+                                       param("session_prefix", "it_"), param("metadata_period_s", 0.5),
+                                       param("coverage.horizon", std::int64_t{kCoverageHorizon})}});
   test::Collector<ddc_msgs::msg::RecorderStatus> statuses(probe_context, "recorder/status",
                                                           core::qos::kEvent.with_depth(1000));
   core::Publisher<rosgraph_msgs::msg::Clock> clock(probe_context, "rt/clock", core::qos::kClock);
@@ -234,9 +237,33 @@ TEST(DatasetRecorderNode, RecordsTheTopicsIntoASessionAndServesRecord) {
   EXPECT_EQ(m.start_time_ns, kSimStartNs);
   EXPECT_EQ(m.stream_rows, stream.size());
   EXPECT_EQ(m.topics[2].count, static_cast<std::uint64_t>(kTicks));
+  // The coverage of the stopped session: its stream rows, binned as control::coverage bins
+  // stream.csv's columns, windows by the node's coverage.horizon.
+  const control::Coverage& c = m.coverage.value;
+  EXPECT_EQ(c.rows, static_cast<long>(m.stream_rows));
+  EXPECT_EQ(c.windows, static_cast<long>(m.stream_rows) - kCoverageHorizon);
+  std::vector<double> speeds, commands_deg;
+  for (const ddcnet::StreamRow& row : stream) {
+    speeds.push_back(row.velocity_kmh);
+    commands_deg.push_back(row.command_deg);
+  }
+  control::CoverageParams bins;
+  bins.horizon = kCoverageHorizon;
+  const control::Coverage expected = control::coverage(speeds, commands_deg, bins);
+  EXPECT_EQ(c.speed_kmh, expected.speed_kmh);
+  EXPECT_EQ(c.command_deg, expected.command_deg);
+  EXPECT_EQ(c.window_speed_kmh, expected.window_speed_kmh);
+  EXPECT_EQ(c.speed_kmh.total(), c.rows);
+  // Speeds 0.5 k km/h for k = 0..19 without 5 and 6: [0, 0.5) 1, [0.5, 2) 3, [2, 4) 2 rows.
+  ASSERT_GE(c.speed_kmh.counts.size(), 3u);
+  EXPECT_EQ(c.speed_kmh.counts[0], 1);
+  EXPECT_EQ(c.speed_kmh.counts[1], 3);
+  EXPECT_EQ(c.speed_kmh.counts[2], 2);
   const SessionMetadata second = read_metadata(second_session + "/metadata.yaml");
   EXPECT_EQ(second.state, "stopped");
   EXPECT_EQ(second.stream_rows, 0u);
+  EXPECT_EQ(second.coverage.value.rows, 0);
+  EXPECT_EQ(second.coverage.value.speed_kmh.total(), 0);
 }
 
 TEST(DatasetRecorderNode, AnUnwritableRootDirFailsConfigureNamingThePath) {

@@ -4,11 +4,13 @@
 
 #include <cmath>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "ddc/control/pid1.hpp"
 #include "ddc/control/pid2.hpp"
+#include "ddc/control/scheduled_explorer.hpp"
 #include "ddc/control/state_estimator.hpp"
 #include "ddc/controller/control_loop.hpp"
 #include "ddc/core/parameters.hpp"
@@ -22,6 +24,7 @@ using ddc::controller::Fault;
 using ddc::controller::LoopEvent;
 using ddc::controller::Mode;
 using ddc::controller::SafetyParams;
+using ddc::controller::ScheduledModeParams;
 using ddc::controller::TargetProfile;
 using ddc::controller::TickResult;
 namespace control = ddc::control;
@@ -112,7 +115,7 @@ bool has_event(const std::vector<LoopEvent>& events, LoopEvent::Kind kind, const
 }
 
 TEST(ControlLoop, ModeNamesRoundTrip) {
-  for (Mode m : {Mode::kIdle, Mode::kRandom, Mode::kPid1, Mode::kPid2, Mode::kDdc}) {
+  for (Mode m : {Mode::kIdle, Mode::kRandom, Mode::kPid1, Mode::kPid2, Mode::kDdc, Mode::kScheduled}) {
     EXPECT_EQ(ddc::controller::parse_mode(ddc::controller::mode_name(m)), m);
   }
   EXPECT_EQ(ddc::controller::parse_mode("pid3"), std::nullopt);
@@ -383,6 +386,198 @@ TEST(ControlLoop, TheTargetIsTheProfileAtTheTickTheCommandTakesEffect) {
   loop.set_target(TargetProfile::from_message(2, ramp, 1.0, 0.0, 20.0));
   feed(loop, at(150), 0.0);
   EXPECT_NEAR(loop.tick(at(150)).target_kmh, 2.0 + kPeriodS, 1e-9) << "at t + 0.2 s = 3.2 s";
+}
+
+// --- mode scheduled ------------------------------------------------------------------------
+
+constexpr double kScheduleBudgetS = 12.0;  // 60 steps at 5 Hz
+
+/// The shipped levels with short dwells and budget, so a test sees many segments and the end.
+ScheduledModeParams short_schedule() {
+  ScheduledModeParams p;
+  p.schedule.dwell_min_s = 1.0;
+  p.schedule.dwell_max_s = 2.0;
+  p.schedule.dwell_per_kmh_s = 0.1;
+  p.schedule.rest_s = 1.0;
+  p.schedule.budget_s = kScheduleBudgetS;
+  p.schedule.seed = 3;
+  return p;
+}
+
+ControlLoop make_scheduled_loop(const ScheduledModeParams& scheduled = short_schedule()) {
+  ControlLoop loop(controller_params(), safety_params(/*arm_on_activate=*/true), std::nullopt, {}, scheduled);
+  loop.set_initial_mode(Mode::kScheduled);
+  loop.set_target(TargetProfile::constant(kTargetKmh, 20.0));
+  loop.start(0.0);
+  return loop;
+}
+
+control::ScheduledExplorer reference_explorer(const ScheduledModeParams& scheduled = short_schedule()) {
+  return control::ScheduledExplorer(ddc::controller::scheduled_explorer_params(controller_params().random, scheduled));
+}
+
+/// The segment's target at @p elapsed_s, straight from make_target_schedule.
+double schedule_target(const std::vector<control::TargetSegment>& segments, double elapsed_s) {
+  for (const control::TargetSegment& s : segments) {
+    if (elapsed_s >= s.start_s && elapsed_s < s.end_s) return s.target_kmh;
+  }
+  return segments.back().target_kmh;
+}
+
+/// Drives a scheduled loop and a standalone explorer with the same inputs from tick @p first
+/// (t = first · 0.2 s, the schedule's first step) for @p ticks ticks; expects the same
+/// command and the schedule's target at every tick.
+void expect_follows_schedule(ControlLoop& loop, int first, int ticks) {
+  const ScheduledModeParams scheduled = short_schedule();
+  control::ScheduledExplorer reference = reference_explorer(scheduled);
+  const std::vector<control::TargetSegment> segments = control::make_target_schedule(scheduled.schedule);
+  control::StateEstimator estimator;
+  double last_command = loop.last_command_deg();
+  std::optional<double> last_t;
+  const double t_first = first * kPeriodS;  // a stored product: t - t_first is exact at k = first
+  for (int k = first; k < first + ticks; ++k) {
+    const double t = k * kPeriodS;
+    const double speed = 4.0 + 3.0 * std::sin(0.05 * k);
+    const double ankle = 12.0 + 0.2 * (k % 17);
+    loop.on_vehicle_state(t, t, speed, true);
+    loop.on_joint_state(t, t, ankle);
+    const TickResult r = loop.tick(t);
+    ASSERT_TRUE(r.stepped) << "tick " << k;
+    ASSERT_EQ(r.mode, Mode::kScheduled);
+
+    control::ControlContext ctx;
+    ctx.time_s = t;
+    ctx.state = estimator.update(speed, ankle, last_t ? t - *last_t : kPeriodS);
+    const double ignored_target = kTargetKmh;  // the schedule is the target
+    ctx.target_kmh = std::span<const double>(&ignored_target, 1);
+    ctx.last_command_deg = last_command;
+    const double expected = reference.step(ctx);
+    EXPECT_DOUBLE_EQ(r.command_deg, expected) << "tick " << k;
+    const double elapsed = t - t_first;
+    EXPECT_DOUBLE_EQ(r.target_kmh, schedule_target(segments, elapsed)) << "elapsed " << elapsed << " s";
+    EXPECT_DOUBLE_EQ(r.target_kmh, reference.current_target_kmh());
+    last_command = expected;
+    last_t = t;
+  }
+}
+
+TEST(ControlLoop, ScheduledFollowsTheScheduleWithTheRandomRuleThenGoesIdleAfterTheBudget) {
+  const ScheduledModeParams scheduled = short_schedule();
+  const std::vector<control::TargetSegment> segments = control::make_target_schedule(scheduled.schedule);
+  ASSERT_GE(segments.size(), 6u) << "a meaningful schedule: standstill and levels";
+  ControlLoop loop = make_scheduled_loop();
+  constexpr int kSteps = static_cast<int>(kScheduleBudgetS / kPeriodS);  // 60
+  expect_follows_schedule(loop, 1, kSteps);
+  std::set<double> seen;
+  for (const control::TargetSegment& s : segments) seen.insert(s.target_kmh);
+  EXPECT_TRUE(seen.count(0.0)) << "standstill is visited";
+  EXPECT_GE(seen.size(), 3u);
+  EXPECT_FALSE(has_event(loop.take_events(), LoopEvent::Kind::kScheduleDone, "")) << "not before the budget";
+  const double pressed = loop.last_command_deg();
+  ASSERT_GT(pressed, kUMin) << "the rule should be pressing somewhere in the schedule";
+
+  // Tick 61: 12 s after the first step, the budget is over: idle, released through the ramp.
+  const double t_end = (1 + kSteps) * kPeriodS;
+  feed(loop, t_end, 3.0);
+  const TickResult done = loop.tick(t_end);
+  EXPECT_FALSE(done.stepped);
+  EXPECT_EQ(done.mode, Mode::kIdle);
+  EXPECT_EQ(loop.mode(), Mode::kIdle);
+  EXPECT_DOUBLE_EQ(done.command_deg, pressed) << "the ramp starts from the last command";
+  EXPECT_DOUBLE_EQ(done.target_kmh, kTargetKmh) << "idle reports the profile again";
+  const auto events = loop.take_events();
+  EXPECT_TRUE(has_event(events, LoopEvent::Kind::kScheduleDone, "scheduled exploration: budget of 12 s done"));
+  EXPECT_TRUE(loop.armed()) << "going idle is not a fault";
+  const auto first_ramp = loop.safety_tick(t_end + kSafetyPeriodS);
+  ASSERT_TRUE(first_ramp);
+  EXPECT_NEAR(*first_ramp, std::max(kUMin, pressed - kRateDps * kSafetyPeriodS), 1e-9);
+
+  // Later ticks: released and idle, and the event came once.
+  const int j0 = static_cast<int>(std::lround(t_end / kSafetyPeriodS)) + 2;
+  const std::vector<Sent> sent = run(loop, j0, j0 + 100, /*feeding=*/true, 3.0);
+  EXPECT_EQ(sent.back().command_deg, kUMin);
+  const TickResult later = loop.tick(at(j0 + 110));
+  EXPECT_FALSE(later.stepped);
+  EXPECT_EQ(later.mode, Mode::kIdle);
+  EXPECT_FALSE(has_event(loop.take_events(), LoopEvent::Kind::kScheduleDone, "")) << "logged once";
+}
+
+TEST(ControlLoop, ScheduledBeforeItsFirstStepReportsTheFirstSegment) {
+  ControlLoop loop = make_scheduled_loop();
+  const std::vector<control::TargetSegment> segments = control::make_target_schedule(short_schedule().schedule);
+  const TickResult r = loop.tick(at(10));  // no data yet: not armed, not stepped
+  EXPECT_FALSE(r.stepped);
+  EXPECT_EQ(r.mode, Mode::kScheduled);
+  EXPECT_DOUBLE_EQ(r.target_kmh, segments.front().target_kmh);
+  EXPECT_EQ(loop.schedule_elapsed_s(at(10)), std::nullopt) << "the schedule clock starts at the first step";
+}
+
+TEST(ControlLoop, EnteringScheduledStartsTheScheduleAtTheFirstTick) {
+  ControlLoop scheduled_loop(controller_params(), safety_params(true), std::nullopt, {}, short_schedule());
+  scheduled_loop.set_target(TargetProfile::constant(kTargetKmh, 20.0));
+  scheduled_loop.start(0.0);
+  run(scheduled_loop, 1, 100, /*feeding=*/true, 2.0);  // idle: nothing stepped
+  scheduled_loop.set_mode(Mode::kScheduled, at(100));
+  expect_follows_schedule(scheduled_loop, 11, 20);  // the first step at t = 2.2 s is elapsed 0
+
+  // Switching away and back restarts the schedule from its start.
+  scheduled_loop.set_mode(Mode::kPid1, at(310));
+  run(scheduled_loop, 311, 400, /*feeding=*/true, 2.0);
+  scheduled_loop.set_mode(Mode::kScheduled, at(400));
+  expect_follows_schedule(scheduled_loop, 41, 10);
+}
+
+TEST(ControlLoop, ScheduledIsReleasedByTheSafetySupervisorAndRestartsAfterTheRearm) {
+  ControlLoop loop = make_scheduled_loop();
+  expect_follows_schedule(loop, 1, 25);  // t = 0.2 .. 5.0 s
+  const double pressed = loop.last_command_deg();
+  ASSERT_GT(pressed, kUMin);
+
+  // vehicle/state stops: released at the stale timeout, the ramp runs, nothing is stepped.
+  std::optional<double> released_at;
+  for (int j = 251; j <= 300; ++j) {
+    const double t = at(j);
+    loop.on_joint_state(t, t, kAnkleDeg);
+    const auto c = loop.safety_tick(t);
+    if (!released_at && !loop.armed()) {
+      released_at = t;
+      ASSERT_TRUE(c);
+    }
+    if (j % kSafetyPerTick == 0) {
+      const TickResult r = loop.tick(t);
+      if (released_at) {
+        EXPECT_FALSE(r.stepped) << "t = " << t;
+      }
+    }
+  }
+  ASSERT_TRUE(released_at);
+  EXPECT_TRUE(loop.faults().has(Fault::kVehicleStateStale));
+  EXPECT_EQ(loop.last_command_deg(), kUMin);
+  EXPECT_EQ(loop.mode(), Mode::kScheduled) << "a fault releases; it does not change the mode";
+
+  // Data again, re-armed: a fresh schedule from its first segment.
+  run(loop, 301, 350, /*feeding=*/true);
+  ASSERT_EQ(loop.rearm(at(350)), std::nullopt);
+  expect_follows_schedule(loop, 36, 10);
+
+  // The e-stop releases too.
+  loop.e_stop(46 * kPeriodS);
+  EXPECT_FALSE(loop.armed());
+  const std::vector<Sent> sent = run(loop, 461, 560, /*feeding=*/true);
+  EXPECT_EQ(sent.back().command_deg, kUMin);
+  EXPECT_FALSE(loop.tick(at(570)).stepped);
+  EXPECT_TRUE(loop.faults().has(Fault::kEStop));
+}
+
+TEST(ControlLoop, ScheduledRejectsABadScheduleNamingTheParameter) {
+  ScheduledModeParams bad = short_schedule();
+  bad.schedule.dwell_max_s = 0.5;  // < dwell_min_s 1
+  try {
+    ControlLoop loop(controller_params(), safety_params(), std::nullopt, {}, bad);
+    ADD_FAILURE() << "no error";
+  } catch (const control::ControlError& e) {
+    EXPECT_NE(std::string(e.what()).find("schedule.dwell"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

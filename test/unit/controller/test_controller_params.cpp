@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <variant>
+#include <vector>
 
 #include "ddc/controller/controller_params.hpp"
 #include "ddc/core/parameter_file.hpp"
@@ -113,6 +115,7 @@ TEST(ControllerParams, ShippedFileHasTheNodeParametersWithSafeDefaults) {
 TEST(ControllerParams, RejectsAnUnknownModeNamingIt) {
   const std::string error = expect_error("controller:\n  ros__parameters:\n    mode: cruise\n");
   EXPECT_NE(error.find("mode = 'cruise'"), std::string::npos) << error;
+  EXPECT_NE(error.find("scheduled"), std::string::npos) << "the message lists every mode: " << error;
 }
 
 TEST(ControllerParams, DeclaringWithoutCheckingLeavesTheCombinationToTheRead) {
@@ -121,6 +124,84 @@ TEST(ControllerParams, DeclaringWithoutCheckingLeavesTheCombinationToTheRead) {
   ddc::controller::declare_controller_parameters(store);  // no throw: every key is declared
   EXPECT_TRUE(store.has("ddc.offset.max_integral_kmh"));
   EXPECT_THROW(ddc::controller::controller_params_from(store), ddc::control::ControlError);
+}
+
+TEST(ControllerParams, ShippedScheduleIsTheExplorersDefaults) {
+  ddc::core::ParameterStore store("controller");
+  store.set_overrides(ddc::core::load_parameter_file(DDC_CONFIG_DIR "/controller.yaml", "controller"));
+  ddc::controller::declare_controller_parameters(store);
+  ddc::controller::declare_controller_node_parameters(store);
+  EXPECT_TRUE(store.unused_overrides().empty());
+  const ddc::controller::ScheduledModeParams p = ddc::controller::controller_node_params_from(store).scheduled;
+  const ddc::control::ScheduledExplorerParams defaults;
+  EXPECT_EQ(p.schedule.levels_kmh, defaults.schedule.levels_kmh);
+  EXPECT_DOUBLE_EQ(p.schedule.dwell_min_s, defaults.schedule.dwell_min_s);
+  EXPECT_DOUBLE_EQ(p.schedule.dwell_max_s, defaults.schedule.dwell_max_s);
+  EXPECT_DOUBLE_EQ(p.schedule.dwell_per_kmh_s, defaults.schedule.dwell_per_kmh_s);
+  EXPECT_DOUBLE_EQ(p.schedule.rest_s, defaults.schedule.rest_s);
+  EXPECT_DOUBLE_EQ(p.schedule.budget_s, defaults.schedule.budget_s);
+  EXPECT_EQ(p.schedule.seed, defaults.schedule.seed);
+  EXPECT_EQ(p.release_at_rest, defaults.release_at_rest);
+  EXPECT_DOUBLE_EQ(p.level_start_deg_per_kmh, defaults.level_start_deg_per_kmh);
+  const ddc::controller::ScheduledModeParams code;  // the code defaults too
+  EXPECT_EQ(code.release_at_rest, defaults.release_at_rest);
+  EXPECT_DOUBLE_EQ(code.level_start_deg_per_kmh, defaults.level_start_deg_per_kmh);
+  // And the file's values, not only the code defaults, are what the node reads.
+  EXPECT_DOUBLE_EQ(std::get<double>(store.get("schedule.budget_s")), 60.0);
+}
+
+TEST(ControllerParams, ScheduleOverridesReachTheNodeParams) {
+  ddc::core::ParameterStore store("controller");
+  store.set_overrides({{{"schedule.levels_kmh", std::vector<double>{0.0, 3.0}}, "test"},
+                       {{"schedule.budget_s", 8.0}, "test"},
+                       {{"schedule.seed", std::int64_t{7}}, "test"},
+                       {{"schedule.release_at_rest", false}, "test"},
+                       {{"schedule.level_start_deg_per_kmh", 0.0}, "test"}});
+  ddc::controller::declare_controller_node_parameters(store);
+  const ddc::controller::ScheduledModeParams p = ddc::controller::controller_node_params_from(store).scheduled;
+  EXPECT_EQ(p.schedule.levels_kmh, (std::vector<double>{0.0, 3.0}));
+  EXPECT_DOUBLE_EQ(p.schedule.budget_s, 8.0);
+  EXPECT_EQ(p.schedule.seed, 7u);
+  EXPECT_FALSE(p.release_at_rest);
+  EXPECT_DOUBLE_EQ(p.level_start_deg_per_kmh, 0.0);
+}
+
+TEST(ControllerParams, RejectsADwellMinAboveItsMaxNamingIt) {
+  const std::string error = expect_error(
+      "controller:\n  ros__parameters:\n    schedule:\n      dwell_min_s: 7.0\n      dwell_max_s: 6.0\n");
+  EXPECT_NE(error.find("schedule.dwell_min_s"), std::string::npos) << error;
+}
+
+TEST(ControllerParams, RejectsAnEmptyScheduleNamingIt) {
+  const std::string error = expect_error("controller:\n  ros__parameters:\n    schedule:\n      levels_kmh: []\n");
+  EXPECT_NE(error.find("schedule.levels_kmh"), std::string::npos) << error;
+}
+
+TEST(ControllerParams, RejectsANegativeLevelNamingIt) {
+  const std::string error =
+      expect_error("controller:\n  ros__parameters:\n    schedule:\n      levels_kmh: [0.0, -1.0]\n");
+  EXPECT_NE(error.find("schedule.levels_kmh"), std::string::npos) << error;
+}
+
+TEST(ControllerParams, RejectsALevelAboveTheTargetLimitNamingIt) {
+  const std::string error = expect_error(
+      "controller:\n  ros__parameters:\n    target_max_kmh: 12.0\n    schedule:\n      levels_kmh: [0.0, 5.0, 15.0]\n");
+  EXPECT_NE(error.find("schedule.levels_kmh[2]"), std::string::npos) << error;
+  EXPECT_NE(error.find("target_max_kmh"), std::string::npos) << error;
+}
+
+TEST(ControllerParams, RejectsAZeroBudgetAndANegativeLevelStartNamingThem) {
+  std::string error = expect_error("controller:\n  ros__parameters:\n    schedule:\n      budget_s: 0.0\n");
+  EXPECT_NE(error.find("schedule.budget_s"), std::string::npos) << error;
+  error = expect_error("controller:\n  ros__parameters:\n    schedule:\n      level_start_deg_per_kmh: -0.5\n");
+  EXPECT_NE(error.find("schedule.level_start_deg_per_kmh"), std::string::npos) << error;
+  error = expect_error("controller:\n  ros__parameters:\n    schedule:\n      seed: -3\n");
+  EXPECT_NE(error.find("schedule.seed"), std::string::npos) << error;
+}
+
+TEST(ControllerParams, AcceptsModeScheduled) {
+  const ParamFile file("controller:\n  ros__parameters:\n    mode: scheduled\n");
+  EXPECT_NO_THROW(load_controller_params(file.path()));
 }
 
 TEST(ControllerParams, RejectsAWrongType) {

@@ -2,6 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <vector>
+
+#include "ddc/control/coverage.hpp"
 
 #include "ddc/dataset_recorder/files.hpp"
 #include "ddc/dataset_recorder/metadata.hpp"
@@ -35,6 +38,68 @@ SessionMetadata example() {
 TEST(SessionMetadata, RoundTripsThroughYaml) {
   const SessionMetadata m = example();
   EXPECT_EQ(parse_metadata(to_yaml(m), "test"), m);
+}
+
+/// example() with the coverage of a small stream (edges and speeds that are not short decimals,
+/// so the round trip must be exact).
+SessionMetadata example_with_coverage() {
+  SessionMetadata m = example();
+  control::CoverageParams p;
+  p.speed_edges_kmh = {0.0, 1.0 / 3.0, 2.0, 1e-3 + 4.0};
+  p.horizon = 3;
+  p.history_ticks = 1;
+  const std::vector<double> speeds = {0.0, 0.1, 1.0 / 3.0, 2.5, 3.99, 7.0, -0.5, 1.5};
+  const std::vector<double> commands = {12.0, 14.5, 20.0, 25.0, 49.0, 50.0, 51.0, 0.0};
+  m.coverage.value = control::coverage(speeds, commands, p);
+  return m;
+}
+
+TEST(SessionMetadata, RoundTripsWithItsCoverage) {
+  const SessionMetadata m = example_with_coverage();
+  ASSERT_EQ(m.coverage.value.rows, 8);
+  ASSERT_EQ(m.coverage.value.windows, 4);
+  const std::string text = to_yaml(m);
+  EXPECT_NE(text.find("\ncoverage:\n  rows: 8\n  windows: 4\n"), std::string::npos) << text;
+  const SessionMetadata back = parse_metadata(text, "test");
+  EXPECT_EQ(back, m);
+  EXPECT_EQ(back.coverage.value.speed_kmh.edges[1], 1.0 / 3.0) << "exact, not rounded";
+  EXPECT_EQ(back.coverage.value.speed_kmh.below, 1);
+  EXPECT_EQ(back.coverage.value.speed_kmh.above, 1);
+  EXPECT_EQ(back.coverage.value.command_deg.above, 1);
+  SessionMetadata other = m;
+  other.coverage.value.window_speed_kmh.counts[0] += 1;
+  EXPECT_NE(parse_metadata(text, "test"), other) << "coverage takes part in the comparison";
+}
+
+TEST(SessionMetadata, AnOlderSessionWithoutCoverageStillParses) {
+  const SessionMetadata m = example_with_coverage();
+  std::string text = to_yaml(m);
+  const std::size_t at = text.find("\ncoverage:");
+  ASSERT_NE(at, std::string::npos);
+  text.resize(at + 1);  // the metadata.yaml of a session recorded before coverage existed
+  const SessionMetadata back = parse_metadata(text, "old/metadata.yaml");
+  EXPECT_EQ(back.coverage, SessionCoverage{}) << "empty coverage";
+  EXPECT_EQ(back.coverage.value.rows, 0);
+  SessionMetadata without = m;
+  without.coverage = {};
+  EXPECT_EQ(back, without) << "everything else as before";
+}
+
+TEST(SessionMetadata, ABadCoverageIsNamedWithTheSource) {
+  std::string text = to_yaml(example_with_coverage());
+  const std::size_t at = text.find("  command_deg:\n    edges: [");
+  ASSERT_NE(at, std::string::npos) << text;
+  text.insert(at + std::string("  command_deg:\n    edges: [").size(), "-5, ");  // one edge too many
+  try {
+    parse_metadata(text, "some/metadata.yaml");
+    ADD_FAILURE() << "counts that do not fit the edges were accepted";
+  } catch (const RecorderError& e) {
+    EXPECT_NE(std::string(e.what()).find("some/metadata.yaml: key 'coverage.command_deg'"), std::string::npos)
+        << e.what();
+  }
+  std::string no_rows = to_yaml(example_with_coverage());
+  no_rows.replace(no_rows.find("  rows: 8"), 9, "  rowz: 8");
+  EXPECT_THROW(parse_metadata(no_rows, "m"), RecorderError);
 }
 
 TEST(SessionMetadata, IsWrittenAtomicallyAndReadBack) {

@@ -3,6 +3,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <vector>
+
+#include "ddc/control/coverage.hpp"
 
 #include "ddc/dataset_recorder/recorder.hpp"
 #include "ddc/ddcnet/stream.hpp"
@@ -202,6 +205,88 @@ TEST(Recorder, AWriteErrorClosesTheSessionCleanlyAndIsReported) {
   feed(r, kStartNs + 200 * kPeriodNs, 1);
   const std::string next = r.start(kStartNs + 201 * kPeriodNs, kStartNs + 201 * kPeriodNs);
   EXPECT_NE(next, session);
+}
+
+TEST(Recorder, TheMetadataHoldsTheCoverageOfTheStreamRowsWritten) {
+  ScratchDir dir("recorder_coverage");
+  RecorderOptions o = options(dir.path());
+  o.metadata_period_s = 1.0;
+  o.coverage.horizon = 5;
+  o.coverage.history_ticks = 2;
+  Recorder r(o);
+  const std::string session = r.start(kStartNs, kStartNs);
+  feed(r, kStartNs + kPeriodNs, 4);
+  r.tick(kStartNs + 1'000'000'000);
+  const SessionMetadata during = read_metadata(session + "/metadata.yaml");
+  EXPECT_EQ(during.coverage.value.rows, 4) << "the rows so far, at every rewrite";
+  EXPECT_EQ(during.coverage.value.rows, static_cast<long>(during.stream_rows));
+  EXPECT_EQ(during.coverage.value.windows, 0) << "4 rows < history 2 + horizon 5";
+
+  feed(r, kStartNs + 5 * kPeriodNs, 26, 6, 9);  // ticks k = 4..29 overall; 10-12 skipped (invalid)
+  r.stop(kStartNs + 31 * kPeriodNs);
+  const SessionMetadata m = read_metadata(session + "/metadata.yaml");
+  ASSERT_EQ(m.stream_rows, 27u);
+  const control::Coverage& c = m.coverage.value;
+  EXPECT_EQ(c.rows, 27);
+  EXPECT_EQ(c.windows, 27 - 5 - 2);
+  // Speeds 0.1·k km/h and commands 20 + k deg for the tick k of each row (both feeds count
+  // their k from 0, so the second one's rows are the ticks k = 0..25 of it).
+  std::vector<double> speeds, commands;
+  for (int k = 0; k < 4; ++k) {
+    speeds.push_back(0.1 * k);
+    commands.push_back(20.0 + k);
+  }
+  for (int k = 0; k < 26; ++k) {
+    if (k >= 6 && k < 9) continue;
+    speeds.push_back(0.1 * k);
+    commands.push_back(20.0 + k);
+  }
+  ASSERT_EQ(speeds.size(), 27u);
+  const control::Coverage expected = control::coverage(speeds, commands, o.coverage);
+  EXPECT_EQ(c.speed_kmh, expected.speed_kmh);
+  EXPECT_EQ(c.command_deg, expected.command_deg);
+  EXPECT_EQ(c.window_speed_kmh, expected.window_speed_kmh);
+  // By hand: [0, 0.5) holds 0 .. 0.4 of both feeds (4 + 5 rows); [0.5, 2) 0.5 .. 1.9 of the
+  // second without the skipped 0.6 .. 0.8 (15 - 3); [2, 4) its 2.0 .. 2.5 (6).
+  ASSERT_GE(c.speed_kmh.counts.size(), 3u);
+  EXPECT_EQ(c.speed_kmh.counts[0], 9);
+  EXPECT_EQ(c.speed_kmh.counts[1], 12);
+  EXPECT_EQ(c.speed_kmh.counts[2], 6);
+  EXPECT_EQ(c.speed_kmh.total(), 27);
+  // And it is the coverage of stream.csv itself.
+  std::vector<double> file_speeds, file_commands;
+  for (const ddcnet::StreamRow& row : ddcnet::read_stream_csv(session + "/stream.csv")) {
+    file_speeds.push_back(row.velocity_kmh);
+    file_commands.push_back(row.command_deg);
+  }
+  EXPECT_EQ(c.speed_kmh, control::coverage(file_speeds, file_commands, o.coverage).speed_kmh);
+  EXPECT_EQ(c.command_deg, control::coverage(file_speeds, file_commands, o.coverage).command_deg);
+}
+
+TEST(Recorder, ASplitStartsTheCoverageAfresh) {
+  ScratchDir dir("recorder_coverage_split");
+  Recorder r(options(dir.path()));
+  const std::string first = r.start(kStartNs, kStartNs);
+  feed(r, kStartNs + kPeriodNs, 6);
+  EXPECT_EQ(r.coverage().rows, 6);
+  const std::string second = r.split(kStartNs + 7 * kPeriodNs, kStartNs + 7 * kPeriodNs);
+  EXPECT_EQ(r.coverage().rows, 0);
+  feed(r, kStartNs + 8 * kPeriodNs, 2);
+  r.stop(kStartNs + 10 * kPeriodNs);
+  EXPECT_EQ(read_metadata(first + "/metadata.yaml").coverage.value.rows, 6);
+  EXPECT_EQ(read_metadata(second + "/metadata.yaml").coverage.value.rows, 2);
+}
+
+TEST(Recorder, RejectsABadCoverageRuleNamingIt) {
+  ScratchDir dir("recorder_coverage_options");
+  RecorderOptions o = options(dir.path());
+  o.coverage.horizon = 0;
+  try {
+    Recorder r(o);
+    ADD_FAILURE() << "horizon 0 was accepted";
+  } catch (const RecorderError& e) {
+    EXPECT_NE(std::string(e.what()).find("coverage.horizon"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Recorder, NamesSessionsByUtcTime) {

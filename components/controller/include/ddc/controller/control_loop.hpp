@@ -1,13 +1,19 @@
 #pragma once
 /// @file
 /// Everything the controller node does per tick, without DDS: the measured inputs, the mode
-/// (idle | random | pid1 | pid2 | ddc) and its switching rules, the target profile, the model
+/// (idle | random | pid1 | pid2 | ddc | scheduled) and its switching rules, the target profile, the model
 /// hot swap, the safety supervisor and the release ramp. The node only turns messages into
 /// calls and results into messages.
 ///
 /// The control path is tools/ddc_experiment's run_episode: per tick a control::StateEstimator
 /// fed with the newest speed and ankle angle, then control::Controller::step(ControlContext)
 /// of the selected mode, with ctx.last_command_deg the command sent at the previous tick.
+///
+/// Mode scheduled (beyond the paper) steps a control::ScheduledExplorer: the schedule clock
+/// starts at its first step after every reset (entering the mode, activation, arming, a
+/// re-arm), the target it reports is the schedule's, not the profile's, and at the first tick
+/// schedule.budget_s or more after that first step the loop switches itself to idle (a
+/// kScheduleDone event; the pedal is released through the release ramp).
 
 #include <cstdint>
 #include <functional>
@@ -20,6 +26,7 @@
 #include "ddc/control/pid1.hpp"
 #include "ddc/control/pid2.hpp"
 #include "ddc/control/random_explorer.hpp"
+#include "ddc/control/scheduled_explorer.hpp"
 #include "ddc/control/state_estimator.hpp"
 #include "ddc/controller/controller_params.hpp"
 #include "ddc/controller/ddc_controller.hpp"
@@ -36,7 +43,9 @@ struct TickResult {
   Mode mode = Mode::kIdle;
   bool stepped = false;               ///< the mode's controller ran (armed, not idle, no fault)
   double command_deg = 0;             ///< the command to send [deg]
-  double target_kmh = 0;              ///< target for the tick the command takes effect (t+1) [km/h]
+  /// Target for the tick the command takes effect (t+1) [km/h]; in mode scheduled the
+  /// schedule's target the command was computed for (ScheduledExplorer::current_target_kmh).
+  double target_kmh = 0;
   double speed_kmh = 0;               ///< newest measured speed [km/h]
   std::vector<double> predicted_kmh;  ///< ddc: s_{t+1..t+N}; empty otherwise
   double loss = 0;                    ///< ddc: the optimized sequence's loss; 0 otherwise
@@ -45,7 +54,8 @@ struct TickResult {
 
 /// One thing that happened, for the node's log and diagnostics.
 struct LoopEvent {
-  enum class Kind : std::uint8_t { kFault, kFaultCleared, kReleased, kArmed, kModeSwitched, kModel };
+  /// kScheduleDone: mode scheduled's budget is over and the loop switched itself to idle.
+  enum class Kind : std::uint8_t { kFault, kFaultCleared, kReleased, kArmed, kModeSwitched, kModel, kScheduleDone };
   Kind kind;
   std::string text;
 };
@@ -60,9 +70,12 @@ class ControlLoop {
   /// @param params   every controller parameter (limits, period, gains)
   /// @param safety   the safety parameters (u_min_deg is taken from @p params)
   /// @param model    a model for ddc mode, if one is loaded
-  /// @throws control::ControlError for a model the DDC controller cannot drive or bad params.
+  /// @param scheduled mode scheduled's schedule (its Random rule is @p params .random)
+  /// @throws control::ControlError for a model the DDC controller cannot drive or bad params
+  ///         (a bad schedule: "schedule.<field> = value: reason").
   ControlLoop(const ControllerParams& params, SafetyParams safety,
-              const std::optional<ddcnet::Model>& model, Stopwatch stopwatch = {});
+              const std::optional<ddcnet::Model>& model, Stopwatch stopwatch = {},
+              const ScheduledModeParams& scheduled = {});
 
   /// Activation at @p now_s: disarmed (SafetySupervisor::start), the command at u_min with no
   /// ramp, every controller and the estimator reset, no measurement yet.
@@ -117,6 +130,11 @@ class ControlLoop {
   /// The command sent last (tick or safety_tick) [deg].
   double last_command_deg() const { return last_command_deg_; }
   const ControllerParams& params() const { return params_; }
+  /// Mode scheduled's explorer (its schedule() and current_target_kmh()).
+  const control::ScheduledExplorer& scheduled_explorer() const { return scheduled_; }
+  /// Seconds since the schedule's first step [s], or std::nullopt before it (or not in mode
+  /// scheduled).
+  std::optional<double> schedule_elapsed_s(double now_s) const;
   /// Events since the last call, oldest first.
   std::vector<LoopEvent> take_events();
 
@@ -125,12 +143,15 @@ class ControlLoop {
   /// Evaluates the safety supervisor and starts the release ramp when driving stops.
   void refresh(double now_s);
   void reset_control();
+  /// Mode scheduled at a tick: the budget is over → idle (kScheduleDone), returns true.
+  bool schedule_done(double now_s);
   void push(LoopEvent::Kind kind, std::string text) { events_.push_back({kind, std::move(text)}); }
 
   ControllerParams params_;
   control::Pid1 pid1_;
   control::Pid2 pid2_;
   control::RandomExplorer random_;
+  control::ScheduledExplorer scheduled_;
   std::unique_ptr<DdcController> ddc_;
   control::StateEstimator estimator_;
   SafetySupervisor safety_;
@@ -143,6 +164,7 @@ class ControlLoop {
   std::optional<double> ankle_deg_;
   double last_command_deg_;
   std::optional<double> last_step_s_;  // time of the last controller step since its reset
+  std::optional<double> schedule_start_s_;  // mode scheduled: its first step since the reset
   bool driving_ = false;               // the mode's controller commands the pedal
   bool ramp_pending_ = false;          // safety_tick() still has ramp values to send
   std::vector<double> targets_;        // scratch: the target over the horizon

@@ -17,6 +17,15 @@
 /// Parameters `mode` and `target_kmh` apply at run time (an on-set callback: ddc without a
 /// model is refused with the reason); the others are read at configure, so setting one while
 /// configured is refused ("cleanup and configure again").
+///
+/// Mode `scheduled` (beyond the paper) explores with the Random rule along the target schedule
+/// of the `schedule.*` parameters; `<node>/status` reports the schedule's target (which the
+/// dataset recorder writes as the stream's target_kmh). When schedule.budget_s is over the node
+/// logs "scheduled exploration: budget of … s done" and goes idle (release ramp), so a robot
+/// does not keep exploring unattended; status and diagnostics then say mode idle. The `mode`
+/// parameter is the operator's request and still reads "scheduled" (the node does not set its
+/// own parameters from a timer: a concurrent in-process set would wait on the executor);
+/// setting it again — to scheduled for another round, or to any mode — applies as usual.
 
 #include <chrono>
 #include <cstdint>

@@ -11,6 +11,7 @@
 #include "ddc/control/pid1.hpp"
 #include "ddc/control/pid2.hpp"
 #include "ddc/control/random_explorer.hpp"
+#include "ddc/control/scheduled_explorer.hpp"
 #include "ddc/core/parameters.hpp"
 #include "ddc/controller/ddc_controller.hpp"
 #include "ddc/controller/safety.hpp"
@@ -34,16 +35,34 @@ struct ControllerParams {
   double control_period_s() const { return 1.0 / control_rate_hz; }
 };
 
-/// The parameters only the controller node has (mode, target, model, safety), in the same
-/// parameter file (config/controller.yaml) as the gains.
+/// Mode `scheduled` (beyond the paper): the target schedule and the command restarts of
+/// control::ScheduledExplorer; its Random rule is the node's `random.*`. Parameter names
+/// "schedule.*", as ddc_experiment's "exploration.schedule.*"; defaults = control's.
+struct ScheduledModeParams {
+  control::TargetScheduleParams schedule;  ///< levels, dwell, rest, budget_s, seed
+  /// Command back to random.initial_deg at the first tick of each rest segment.
+  /// (= control::ScheduledExplorerParams's default, as the next; a unit test checks both.)
+  bool release_at_rest = true;
+  /// Command restart at a level: random.initial_deg + this · level [deg per km/h]; >= 0.
+  double level_start_deg_per_kmh = 1.5;
+};
+
+/// The explorer's parameters: @p random (the node's random.*, with the shared limits) driven
+/// by @p scheduled.
+control::ScheduledExplorerParams scheduled_explorer_params(const control::RandomExplorerParams& random,
+                                                           const ScheduledModeParams& scheduled);
+
+/// The parameters only the controller node has (mode, target, model, safety, schedule), in
+/// the same parameter file (config/controller.yaml) as the gains.
 struct ControllerNodeParams {
-  std::string mode = "idle";      ///< idle | random | pid1 | pid2 | ddc
+  std::string mode = "idle";      ///< idle | random | pid1 | pid2 | ddc | scheduled
   double target_kmh = 0.0;        ///< constant target until a profile arrives [km/h]
   double target_max_kmh = 20.0;   ///< highest target accepted from any source [km/h]
   std::string model_file;         ///< loaded at configure when not empty
   std::string joint_name = "ankle_pitch";
   double safety_rate_hz = 50.0;   ///< staleness checks and release-ramp updates [Hz]
   SafetyParams safety;            ///< timeouts, release rate, arm_on_activate (u_min_deg unset)
+  ScheduledModeParams scheduled;  ///< mode scheduled ("schedule.*")
 };
 
 /// Declares every parameter ("control_rate_hz", "pid1.kp", "ddc.alpha", …) on @p store with
@@ -65,7 +84,9 @@ ControllerParams controller_params_from(const core::ParameterStore& store);
 /// range and description. @throws core::ParameterError for a bad override.
 void declare_controller_node_parameters(core::ParameterStore& store);
 /// Reads and checks them. @throws control::ControlError naming the parameter and value (an
-/// unknown mode, target_kmh above target_max_kmh, an empty joint_name).
+/// unknown mode, target_kmh above target_max_kmh, an empty joint_name, a schedule that
+/// control::TargetScheduleParams::validate rejects, e.g. "schedule.dwell_min_s = 5: must be
+/// <= schedule.dwell_max_s", or a level above target_max_kmh).
 ControllerNodeParams controller_node_params_from(const core::ParameterStore& store);
 
 /// Reads the `controller` node's entries of a ROS 2-format parameter file, then those of each

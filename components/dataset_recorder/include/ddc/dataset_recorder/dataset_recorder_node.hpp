@@ -4,7 +4,8 @@
 /// lifecycle shell around Recorder: configure validates the parameters and the root
 /// directory (an unwritable root_dir fails configure, naming it) and serves `~/record`;
 /// activate subscribes and, with auto_start, starts a session; deactivate closes the session
-/// and unsubscribes. Publishes `recorder/status` every status_period_s while active.
+/// and unsubscribes. metadata.yaml carries the stream's coverage (`coverage.horizon`,
+/// `coverage.history_ticks` set the window rule); closing a session logs its coverage table. Publishes `recorder/status` every status_period_s while active.
 ///
 /// `~/record` (ddc_srvs Record): "start" (only while active), "stop", "split". A write error
 /// closes the session cleanly and sets an ERROR diagnostic; the node stays active and a
@@ -38,6 +39,8 @@ class DatasetRecorderNode : public core::Node {
   void publish_status();
   void report(const std::string& event);
   void stop_session();
+  /// Logs the coverage table of a session being closed (Coverage::to_text), line by line.
+  void log_coverage(const control::Coverage& coverage) const;
   void stop_io();
   void release();
 

@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "ddc/control/coverage.hpp"
+
 namespace ddc::dataset_recorder {
 
 /// name → value text (ddc::core::to_string of a parameter value).
@@ -19,6 +21,16 @@ struct TopicRecord {
   std::string file;         ///< "vehicle_state.csv"
   std::uint64_t count = 0;  ///< data lines written
   bool operator==(const TopicRecord&) const = default;
+};
+
+/// How well the session's stream covers the operating range (beyond the paper, issue 7):
+/// control::coverage over stream.csv's velocity_kmh and command_deg columns as recorded so
+/// far, written under `coverage:` (Coverage::to_yaml). Empty (rows 0, no bins) when read from
+/// a metadata.yaml of an older session that has none.
+struct SessionCoverage {
+  control::Coverage value;
+  /// Member by member (control::Coverage itself has no operator==).
+  bool operator==(const SessionCoverage& other) const;
 };
 
 struct SessionMetadata {
@@ -37,6 +49,7 @@ struct SessionMetadata {
   std::string controller_params_file;  ///< "" when not given
   NamedValues controller_parameters;   ///< from that file (node "controller")
   NamedValues recorder_parameters;     ///< every parameter of the recorder node
+  SessionCoverage coverage;            ///< of stream.csv's rows
   bool operator==(const SessionMetadata&) const = default;
 };
 
@@ -44,8 +57,10 @@ struct SessionMetadata {
 /// (`stream_time_origin: session_start`) so a reader knows what stream.csv's time_s means.
 std::string to_yaml(const SessionMetadata& metadata);
 
-/// Parses to_yaml()'s text. @p source names the text in errors.
-/// @throws RecorderError "source: reason" for malformed YAML or a missing key.
+/// Parses to_yaml()'s text. @p source names the text in errors. A text without `coverage`
+/// (older sessions) parses with an empty coverage.
+/// @throws RecorderError "source: reason" for malformed YAML or a missing key (also inside
+///         `coverage` when it is there).
 SessionMetadata parse_metadata(const std::string& text, const std::string& source);
 
 /// Reads and parses a metadata.yaml. @throws RecorderError naming the path.

@@ -8,7 +8,8 @@
 /// the data was recorded), with "-2", "-3", … appended when that name exists: a
 /// session never overwrites another. Inside: one CSV per topic (samples.hpp), `stream.csv`
 /// (ddcnet::StreamCsvWriter, one row per joint command: stream_row_builder.hpp) and
-/// `metadata.yaml` (metadata.hpp).
+/// `metadata.yaml` (metadata.hpp), which also holds the coverage of the stream so far
+/// (control::coverage over the velocity and command of the rows written, kept in memory).
 ///
 /// A write error (disk full, directory gone) never throws out of the sample methods: the
 /// session is closed at once (state "failed" in its metadata where that can still be
@@ -20,7 +21,9 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "ddc/control/coverage.hpp"
 #include "ddc/dataset_recorder/files.hpp"
 #include "ddc/dataset_recorder/metadata.hpp"
 #include "ddc/dataset_recorder/samples.hpp"
@@ -38,6 +41,8 @@ struct RecorderOptions {
   std::string controller_params_file;  ///< recorded in the metadata; "" = none
   NamedValues controller_parameters;   ///< its values
   NamedValues recorder_parameters;     ///< the node's parameters
+  /// Bins and window rule of the metadata's coverage (names "coverage.*" in errors).
+  control::CoverageParams coverage;
 };
 
 /// What recorder/status reports.
@@ -60,7 +65,7 @@ class Recorder {
  public:
   using FailureHandler = std::function<void(const std::string& reason)>;
 
-  /// Validates the options and checks that root_dir is (or can be made) a writable directory
+  /// Validates the options (coverage too) and checks that root_dir is (or can be made) a writable directory
   /// by creating and removing a probe file there.
   /// @throws RecorderError "root_dir = 'path': reason" or naming the bad option.
   explicit Recorder(RecorderOptions options);
@@ -93,6 +98,9 @@ class Recorder {
   RecorderStats stats() const;
   /// The metadata as it would be written now.
   SessionMetadata metadata(std::int64_t now_ns, const std::string& state) const;
+  /// Coverage of the current session's stream rows so far (rows with a non-finite speed or
+  /// command are not counted); empty bins when none is recording.
+  control::Coverage coverage() const;
   void set_failure_handler(FailureHandler handler) { on_failure_ = std::move(handler); }
 
  private:
@@ -103,6 +111,8 @@ class Recorder {
     std::int64_t last_metadata_ns = 0;
     std::array<std::unique_ptr<CsvLog>, kTopicCount> logs;
     std::unique_ptr<ddcnet::StreamCsvWriter> stream;
+    std::vector<double> speeds_kmh;    ///< velocity_kmh of each stream row written
+    std::vector<double> commands_deg;  ///< command_deg of each stream row written
   };
 
   template <class Sample>
