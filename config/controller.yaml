@@ -24,8 +24,8 @@ controller:
     # PID gains: the result of tune-pid on the nominal plant (config/plant.yaml), written
     # here unchanged from its output (tuned_gains.yaml) by:
     #   ddc_experiment tune-pid --out /tmp/tune_nominal
-    # (seed 1, experiment.yaml's protocol; 174 gain sets x 2 targets x 40 s per PID =
-    # 13920 s = 3.9 h of robot time each, against 60 s of exploration for DDC).
+    # (seed 1, experiment.yaml's protocol; 174 gain sets x 2 targets x 3 noise realisations
+    # x 40 s per PID = 41760 s = 11.6 h of robot time each, against 60 s of exploration for DDC).
     # Re-run it whenever plant.yaml or the protocol changes; do not hand-tune.
     pid1:
       kp: 3.3278572310584464   # deg per km/h
@@ -35,9 +35,9 @@ controller:
       derivative_tau_s: 0.4    # s; low-pass of dv/dt
       slew_rate_dps: 0.0       # deg/s; 0 = no slew limit
     pid2:
-      kp: 1.499788418664912    # deg/s per km/h/s
+      kp: 3.556558820077847    # deg/s per km/h/s
       kd: 2.659147948472493    # deg per km/h/s
-      t_delay_s: 0.7208434242404262  # s; a_target = (v_target - v) / t_delay
+      t_delay_s: 1.7320508075688774  # s; a_target = (v_target - v) / t_delay
       initial_deg: 12.0        # deg; command at reset = the pedal contact angle
 
     random:                    # exploration rule (DESIGN §5)

@@ -60,6 +60,10 @@ ddc_experiment:
     tune:                      # tune-pid only
       grid_points: 5           # log-spaced points per gain axis (plus 0 for derivative gains)
       refine_rounds: 4         # coordinate-search rounds after the grid, log step halved each
+      # Every gain set is scored on 3 plant-noise realisations per target (mean cost, rejected
+      # if any oscillates): one realisation picked gains that only worked on its own noise
+      # (the noisy plant's re-tuned PID1 never converged on the evaluation's noise).
+      noise_realisations: 3
       # Sustained oscillation (rejects a gain set): in the last 10 s of a run the speed error
       # changes sign through the whole +-2 % band at least 4 times (two full periods of a limit
       # cycle larger than +-2 %). Sensor noise (0.04 km/h rms, 0.6 s averaged) stays far inside.

@@ -20,6 +20,7 @@
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/stream.hpp"
 #include "ddc/experiment/plant_setup.hpp"
+#include "ddc/experiment/plots.hpp"
 #include "ddc/experiment/results.hpp"
 #include "ddc/experiment/tune_pid.hpp"
 #include "ddc/muscle_actuator_adapter/joint_muscle_table.hpp"
@@ -401,6 +402,12 @@ TEST(Family, RunsEveryPlantSeedAndConfigWithRowsThatMatchASingleRun) {
   ASSERT_EQ(o.status, 0) << o.err;
   EXPECT_NE(o.out.find("| heavy | pid1_retuned |"), std::string::npos) << o.out;
   EXPECT_NE(o.err.find("tune-pid"), std::string::npos) << o.err;
+  // The family figure's data: a header with the 5 configurations, one line per plant.
+  const std::string bars = slurp((dir / "f" / "plots" / "family_5kmh_20.csv").string());
+  EXPECT_EQ(bars.rfind("plant,pid1_nominal,pid2_nominal,pid1_retuned,pid2_retuned,ddc_paper\nnominal,", 0), 0u) << bars;
+  EXPECT_NE(bars.find("\nheavy,"), std::string::npos) << bars;
+  EXPECT_TRUE(fs::exists(dir / "f" / "plots" / "family.gp"));
+  EXPECT_TRUE(fs::exists(dir / "f" / "plots" / "family.png")) << o.out;  // gnuplot: scripts/setup.sh
 
   const YAML::Node runs = YAML::LoadFile((dir / "f" / "results.json").string())["runs"];
   // 2 plants x 1 seed x (4 PID configs + 1 DDC config) x 2 targets.
@@ -431,6 +438,27 @@ TEST(Family, RunsEveryPlantSeedAndConfigWithRowsThatMatchASingleRun) {
     }
   }
   EXPECT_EQ(compared, 3u * kTargets.size());
+}
+
+TEST(Family, PlotDataIsTheWorstOfTheSeedsWithNeverAtTheRunLength) {
+  using ddc::experiment::FamilyResult;
+  using ddc::experiment::RunMetrics;
+  FamilyResult result;
+  result.band_fractions = {0.2, 0.1};
+  const auto row = [&](const std::string& plant, const std::string& config, std::uint64_t seed,
+                       double target, std::optional<double> t20, double overshoot) {
+    RunMetrics m{config.substr(0, 4), target, {t20, std::nullopt}, overshoot, std::nullopt, 0.0};
+    result.rows.push_back({plant, config, seed, m});
+  };
+  row("nominal", "pid1_nominal", 1, 5, 3.0, 4.0);
+  row("nominal", "pid1_nominal", 2, 5, 3.5, 12.0);   // worst seed at 5 km/h
+  row("nominal", "pid1_nominal", 1, 10, 9.0, 1.0);   // another target: not in the 5 km/h panel
+  row("nominal", "ddc_best", 1, 5, std::nullopt, 2.0);  // never -> the run length
+  row("heavy", "pid1_nominal", 1, 5, 7.25, 30.0);
+  EXPECT_EQ(ddc::experiment::family_plot_data(result, 5, 0, 40.0),
+            "plant,pid1_nominal,ddc_best\nnominal,3.5,40\nheavy,7.25,?\n");
+  EXPECT_EQ(ddc::experiment::family_plot_data(result, 5, std::nullopt, 40.0),
+            "plant,pid1_nominal,ddc_best\nnominal,12,2\nheavy,30,?\n");
 }
 
 TEST(Family, BadFamilyFileNamesTheFileAndEntry) {
@@ -484,15 +512,15 @@ TEST(MakeTable, ShippedTableIsTheNominalPlantsTable) {
 TEST(TunePid, ReportsRobotTimeAndWritesLoadableGains) {
   const Scratch scratch("tune");
   const fs::path& dir = scratch.path();
-  // A small search: 2 grid points per axis, 1 refinement round, 20 s runs.
+  // A small search: 2 grid points per axis, 1 refinement round, 20 s runs, 2 noise realisations.
   std::ofstream(dir / "experiment.yaml")
       << "ddc_experiment:\n  ros__parameters:\n    run:\n      duration_s: 20.0\n"
-         "    tune:\n      grid_points: 2\n      refine_rounds: 1\n";
+         "    tune:\n      grid_points: 2\n      refine_rounds: 1\n      noise_realisations: 2\n";
   const Outcome o =
       run("tune-pid --config " + (dir / "experiment.yaml").string() + " --out " + dir.string(), dir);
   ASSERT_EQ(o.status, 0) << o.err;
   // Each controller: a 2 × 2 × 3 grid (kd also 0) + at most 6 refinements, each gain set run
-  // at both targets; robot time = runs × 20 s.
+  // at both targets on both noise realisations; robot time = runs × 20 s.
   for (const std::string controller : {"pid1", "pid2"}) {
     const std::regex line(controller +
                           R"(: (\d+) gain sets, \d+ rejected for sustained oscillation, (\d+) runs of 20 s = (\d+) s)");
@@ -502,7 +530,7 @@ TEST(TunePid, ReportsRobotTimeAndWritesLoadableGains) {
     const int runs = std::stoi(m[2]);
     EXPECT_GE(sets, 12);
     EXPECT_LE(sets, 18);
-    EXPECT_EQ(runs, 2 * sets);
+    EXPECT_EQ(runs, 2 * 2 * sets);
     EXPECT_EQ(std::stoi(m[3]), 20 * runs);
   }
   EXPECT_NE(o.out.find("against 60 s of Random exploration"), std::string::npos) << o.out;
@@ -511,6 +539,17 @@ TEST(TunePid, ReportsRobotTimeAndWritesLoadableGains) {
   EXPECT_LE(gains.pid1.kp, 10.0);
   EXPECT_GE(gains.pid2.t_delay_s, 0.3);
   EXPECT_LE(gains.pid2.t_delay_s, 10.0);
+}
+
+TEST(Seeds, TuningRealisationZeroKeepsItsSeedAndOthersDiffer) {
+  const ddc::experiment::Seeds seeds(1);
+  EXPECT_EQ(seeds.tuning_plant(0), seeds.tuning_plant(0, 0));
+  std::set<std::uint64_t> distinct;
+  for (std::size_t r = 0; r < 3; ++r) {
+    for (std::size_t ti = 0; ti < 2; ++ti) distinct.insert(seeds.tuning_plant(ti, r));
+  }
+  for (std::size_t ti = 0; ti < 2; ++ti) distinct.insert(seeds.evaluation_plant(ti));
+  EXPECT_EQ(distinct.size(), 8u);  // no realisation shares the noise of another or of the evaluation
 }
 
 TEST(PlantFile, VariantAppliesItsOverridesToItsBase) {

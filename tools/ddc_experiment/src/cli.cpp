@@ -87,9 +87,17 @@ int family(const CliOptions& options, std::ostream& out, std::ostream& err) {
     err << "ddc_experiment: " << line << std::endl;
   });
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  out << family_table(result, load_experiment_config(spec.experiment_path).targets_kmh);
+  const ExperimentConfig protocol = load_experiment_config(spec.experiment_path);
+  out << family_table(result, protocol.targets_kmh);
   out << "results: " << options.out << "/results.json, " << options.out << "/family_table.md ("
       << result.rows.size() << " runs, " << fixed(wall_s, 1) << " s wall time)\n";
+  if (options.plots) {
+    if (write_family_plots(result, protocol.targets_kmh, protocol.run_duration_s, options.out)) {
+      out << "plots: " << options.out << "/plots/family.png\n";
+    } else {
+      out << "plots: gnuplot not found; script left in " << options.out << "/plots/family.gp\n";
+    }
+  }
   return 0;
 }
 

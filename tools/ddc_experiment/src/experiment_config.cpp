@@ -160,6 +160,9 @@ ExperimentConfig declare_experiment_config(core::ParameterStore& store) {
       integer(store, "tune.grid_points", c.tune_grid_points, 2, 50, "grid points per gain"));
   c.tune_refine_rounds = static_cast<int>(integer(store, "tune.refine_rounds", c.tune_refine_rounds,
                                                   0, 100, "coordinate-search rounds"));
+  c.tune_noise_realisations = static_cast<int>(
+      integer(store, "tune.noise_realisations", c.tune_noise_realisations, 1, 100,
+              "plant-noise realisations each gain set is scored on (mean cost)"));
   if (c.run_duration_s <= c.oscillation.window_s) {
     throw core::ParameterError("tune.oscillation_window_s = " +
                                std::to_string(c.oscillation.window_s) +

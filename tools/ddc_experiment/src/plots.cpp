@@ -4,11 +4,13 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
 
 #include "ddc/experiment/atomic_file.hpp"
 
@@ -57,6 +59,36 @@ std::string run_figure(const std::string& name, const std::string& title, double
        " skip 1 using 1:3 with lines lc 'dark-green' lw 1 title 'measured (encoder)'\n";
   s += "unset multiplot\n";
   return s;
+}
+
+/// Runs `gnuplot script_path`. @return false if gnuplot is not installed.
+bool run_gnuplot(const std::string& script_path) {
+  char arg0[] = "gnuplot";
+  std::string script_arg = script_path;
+  char* argv[] = {arg0, script_arg.data(), nullptr};
+  pid_t pid = 0;
+  const int spawned = ::posix_spawnp(&pid, "gnuplot", nullptr, nullptr, argv, environ);
+  if (spawned == ENOENT) return false;
+  if (spawned != 0) {
+    throw OutputError(script_path + ": cannot start gnuplot: " + std::strerror(spawned));
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) throw OutputError(script_path + ": waitpid: " + std::strerror(errno));
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    throw OutputError(script_path + ": gnuplot failed (status " + std::to_string(status) + ")");
+  }
+  return true;
+}
+
+/// Creates out_dir/plots. @return its path.
+std::string make_plot_dir(const std::string& out_dir) {
+  const std::string plot_dir = (out_dir.empty() ? std::string(".") : out_dir) + "/plots";
+  if (::mkdir(plot_dir.c_str(), 0755) != 0 && errno != EEXIST) {
+    throw OutputError(plot_dir + ": cannot create: " + std::strerror(errno));
+  }
+  return plot_dir;
 }
 
 }  // namespace
@@ -117,32 +149,106 @@ std::string plot_script(const ExperimentResult& result, const ExperimentConfig& 
 
 bool write_plots(const ExperimentResult& result, const ExperimentConfig& config,
                  const std::string& out_dir) {
-  const std::string plot_dir = (out_dir.empty() ? std::string(".") : out_dir) + "/plots";
-  if (::mkdir(plot_dir.c_str(), 0755) != 0 && errno != EEXIST) {
-    throw OutputError(plot_dir + ": cannot create: " + std::strerror(errno));
-  }
+  const std::string plot_dir = make_plot_dir(out_dir);
   const std::string script_path = plot_dir + "/plots.gp";
   // Absolute, so the script redraws from wherever it is run.
   write_file_atomically(script_path,
                         plot_script(result, config, std::filesystem::absolute(out_dir.empty() ? "." : out_dir).string()));
 
-  char arg0[] = "gnuplot";
-  std::string script_arg = script_path;
-  char* argv[] = {arg0, script_arg.data(), nullptr};
-  pid_t pid = 0;
-  const int spawned = ::posix_spawnp(&pid, "gnuplot", nullptr, nullptr, argv, environ);
-  if (spawned == ENOENT) return false;
-  if (spawned != 0) {
-    throw OutputError(script_path + ": cannot start gnuplot: " + std::strerror(spawned));
+  return run_gnuplot(script_path);
+}
+
+}  // namespace ddc::experiment
+
+namespace ddc::experiment {
+namespace {
+
+std::string family_file(double target_kmh, std::optional<std::size_t> band_index,
+                        const std::vector<double>& bands) {
+  if (!band_index) return "family_overshoot.csv";
+  return "family_" + format_number(target_kmh) + "kmh_" + percent(bands.at(*band_index)) + ".csv";
+}
+
+}  // namespace
+
+std::string family_plot_data(const FamilyResult& result, double target_kmh,
+                             std::optional<std::size_t> band_index, double never_s) {
+  std::vector<std::string> plants;
+  std::vector<std::string> configs;
+  const auto add_unique = [](std::vector<std::string>& list, const std::string& name) {
+    if (std::find(list.begin(), list.end(), name) == list.end()) list.push_back(name);
+  };
+  // (plant, config) → worst over the seeds; a missing cell stays NaN ("?" in gnuplot: no bar).
+  std::map<std::pair<std::string, std::string>, double> worst;
+  for (const FamilyRow& r : result.rows) {
+    add_unique(plants, r.plant);
+    add_unique(configs, r.config);
+    if (r.metrics.target_kmh != target_kmh && band_index) continue;
+    double value = 0;
+    if (band_index) {
+      const std::optional<double>& t = r.metrics.t_conv_s.at(*band_index);
+      value = t ? *t : never_s;
+    } else {
+      value = r.metrics.overshoot_pct;
+    }
+    auto [it, inserted] = worst.try_emplace({r.plant, r.config}, value);
+    if (!inserted) it->second = std::max(it->second, value);
   }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw OutputError(script_path + ": waitpid: " + std::strerror(errno));
+  std::string csv = "plant";
+  for (const std::string& config : configs) {
+    csv += ',';
+    csv += config;
   }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    throw OutputError(script_path + ": gnuplot failed (status " + std::to_string(status) + ")");
+  csv += "\n";
+  for (const std::string& plant : plants) {
+    csv += plant;
+    for (const std::string& config : configs) {
+      const auto it = worst.find({plant, config});
+      csv += ',';
+      csv += it == worst.end() ? std::string("?") : format_number(it->second);
+    }
+    csv += "\n";
   }
-  return true;
+  return csv;
+}
+
+bool write_family_plots(const FamilyResult& result, const std::vector<double>& targets_kmh,
+                        double never_s, const std::string& out_dir) {
+  const std::string plot_dir = make_plot_dir(out_dir);
+  std::vector<std::pair<std::string, std::string>> panels;  // (csv file, title)
+  for (double target : targets_kmh) {
+    for (std::size_t b = 0; b < result.band_fractions.size(); ++b) {
+      const std::string file = family_file(target, b, result.band_fractions);
+      write_file_atomically(plot_dir + "/" + file, family_plot_data(result, target, b, never_s));
+      panels.emplace_back(file, "worst T_conv(" + percent(result.band_fractions[b]) + " %) at " +
+                                    format_number(target) + " km/h over the seeds [s]; never = " +
+                                    format_number(never_s) + " s");
+    }
+  }
+  const std::string overshoot = family_file(0, std::nullopt, result.band_fractions);
+  write_file_atomically(plot_dir + "/" + overshoot,
+                        family_plot_data(result, 0, std::nullopt, never_s));
+  panels.emplace_back(overshoot, "worst overshoot over the seeds and targets [%]");
+
+  std::string s;
+  s += "# Generated by ddc_experiment family; redraw with: gnuplot <this file>\n";
+  s += "cd " + quoted(std::filesystem::absolute(plot_dir).string()) + "\n";
+  s += "set terminal pngcairo size 1400," + std::to_string(320 * panels.size() + 60) +
+       " noenhanced font ',10'\n";
+  s += "set output 'family.png'\n";
+  s += "set datafile separator ','\nset datafile missing '?'\nset grid ytics\n";
+  s += "set style data histograms\nset style histogram clustered gap 1\n";
+  s += "set style fill solid 0.85 border -1\nset boxwidth 0.9\nset key outside right top\n";
+  s += "set multiplot layout " + std::to_string(panels.size()) +
+       ",1 title 'The plant family: every configuration, worst of the seeds'\n";
+  for (const auto& [file, title] : panels) {
+    s += "set title " + quoted(title) + "\nset yrange [0:*]\n";
+    s += "plot for [i=2:*] " + quoted(file) + " using i:xtic(1) title columnheader(i)\n";
+  }
+  s += "unset multiplot\n";
+  const std::string script_path = plot_dir + "/family.gp";
+  write_file_atomically(script_path, s);
+  return run_gnuplot(script_path);
 }
 
 }  // namespace ddc::experiment

@@ -34,6 +34,8 @@ constexpr std::uint64_t kScheduleStream = 5;
 constexpr std::uint64_t kRefitStream = 300;  // + target index
 constexpr std::uint64_t kEvaluationPlantStream = 100;
 constexpr std::uint64_t kTuningPlantStream = 200;
+constexpr std::uint64_t kTuningRealisationStream = 1000;  // + stride × realisation + target index
+constexpr std::uint64_t kTuningRealisationStride = 1000;
 
 std::uint64_t splitmix64(std::uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;
@@ -174,8 +176,9 @@ std::uint64_t Seeds::schedule() const { return derive(kScheduleStream); }
 std::uint64_t Seeds::evaluation_plant(std::size_t index) const {
   return derive(kEvaluationPlantStream + index);
 }
-std::uint64_t Seeds::tuning_plant(std::size_t index) const {
-  return derive(kTuningPlantStream + index);
+std::uint64_t Seeds::tuning_plant(std::size_t index, std::size_t realisation) const {
+  if (realisation == 0) return derive(kTuningPlantStream + index);
+  return derive(kTuningRealisationStream + kTuningRealisationStride * realisation + index);
 }
 
 std::string run_name(std::string_view controller, double target_kmh) {

@@ -1,5 +1,6 @@
 #include "ddc/experiment/tune_pid.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -38,35 +39,46 @@ std::vector<double> grid_values(const GainAxis& axis, int points) {
   return values;
 }
 
-/// Runs @p controller once per target and scores it.
+/// Runs @p controller once per target on each of the tune_noise_realisations plant-noise
+/// realisations and scores it: the mean cost, the worst T_conv, oscillating if any run is.
 Evaluation evaluate(const ExperimentSetup& setup, control::Controller& controller,
                     std::vector<double> gains) {
   const ExperimentConfig& config = setup.experiment;
   const Seeds seeds(config.seed);
   Evaluation e;
   e.gains = std::move(gains);
-  for (std::size_t ti = 0; ti < config.targets_kmh.size(); ++ti) {
-    const double target = config.targets_kmh[ti];
-    plant::Plant plant = make_plant(setup, seeds.tuning_plant(ti));
-    const Episode episode =
-        run_episode(plant, controller, setup.mapper(), make_spec(setup, config.run_duration_s, target));
-    for (double band : config.bands) {
-      const std::optional<double> t =
-          control::t_conv(episode.frame_time_s, episode.frame_speed_kmh, target, band);
-      e.t_conv_s.push_back(t);
-      e.cost += t ? *t : config.never_converged_cost_s();
-    }
-    if (error_sign_changes(episode, target, config.oscillation) >=
-        config.oscillation.max_crossings) {
-      e.oscillating = true;
+  e.t_conv_s.assign(config.targets_kmh.size() * config.bands.size(), 0.0);
+  double total_cost = 0;
+  for (int r = 0; r < config.tune_noise_realisations; ++r) {
+    for (std::size_t ti = 0; ti < config.targets_kmh.size(); ++ti) {
+      const double target = config.targets_kmh[ti];
+      plant::Plant plant = make_plant(setup, seeds.tuning_plant(ti, static_cast<std::size_t>(r)));
+      const Episode episode = run_episode(plant, controller, setup.mapper(),
+                                          make_spec(setup, config.run_duration_s, target));
+      for (std::size_t bi = 0; bi < config.bands.size(); ++bi) {
+        const std::optional<double> t =
+            control::t_conv(episode.frame_time_s, episode.frame_speed_kmh, target, config.bands[bi]);
+        total_cost += t ? *t : config.never_converged_cost_s();
+        std::optional<double>& worst = e.t_conv_s[ti * config.bands.size() + bi];
+        if (!t) {
+          worst.reset();
+        } else if (worst) {
+          worst = std::max(*worst, *t);
+        }
+      }
+      if (error_sign_changes(episode, target, config.oscillation) >=
+          config.oscillation.max_crossings) {
+        e.oscillating = true;
+      }
     }
   }
-  if (e.oscillating) e.cost = std::numeric_limits<double>::infinity();
+  e.cost = e.oscillating ? std::numeric_limits<double>::infinity()
+                         : total_cost / config.tune_noise_realisations;
   return e;
 }
 
 /// The search both controllers get: the full grid, then coordinate refinement around the
-/// best grid point with the log step halved each round. Every gain set is run once (cached).
+/// best grid point with the log step halved each round. Every gain set is evaluated once (cached).
 TuneOutcome search(const std::string& controller, const std::vector<GainAxis>& axes,
                    const ExperimentConfig& config, const Evaluator& evaluator,
                    const Progress& progress) {
@@ -79,7 +91,7 @@ TuneOutcome search(const std::string& controller, const std::vector<GainAxis>& a
     if (!seen.contains(gains)) {
       const auto it = seen.emplace(gains, evaluator(gains)).first;
       ++outcome.candidates;
-      outcome.runs += static_cast<int>(config.targets_kmh.size());
+      outcome.runs += static_cast<int>(config.targets_kmh.size()) * config.tune_noise_realisations;
       if (it->second.oscillating) ++outcome.rejected_oscillating;
       // Strictly better only: ties keep the earlier (grid-order) candidate, deterministically.
       if (!have_best || it->second.cost < outcome.best.cost) {

@@ -68,6 +68,9 @@ struct ExperimentConfig {
   OscillationRule oscillation;                   ///< tune-pid's rejection rule
   int tune_grid_points = 5;                      ///< tune-pid: grid points per gain (log-spaced)
   int tune_refine_rounds = 4;                    ///< tune-pid: coordinate-search rounds after the grid
+  /// tune-pid: plant-noise realisations every gain set is run on (per target); its cost is
+  /// the mean over them, and it is rejected if any of them oscillates. 1 = one realisation.
+  int tune_noise_realisations = 3;
 
   /// Seconds of run counted for a T_conv that never happened (tune-pid's cost).
   double never_converged_cost_s() const { return 2.0 * run_duration_s; }

@@ -49,9 +49,10 @@ struct Seeds {
   /// Plant noise of the evaluation runs at target @p index — the same for every controller,
   /// so they face the same disturbance.
   std::uint64_t evaluation_plant(std::size_t index) const;
-  /// Plant noise of tune-pid's runs at target @p index: not the evaluation's, so gains are not
+  /// Plant noise of tune-pid's runs at target @p index, realisation @p realisation (0 keeps
+  /// the single-realisation seeds of earlier versions): not the evaluation's, so gains are not
   /// tuned to the very noise they are judged on.
-  std::uint64_t tuning_plant(std::size_t index) const;
+  std::uint64_t tuning_plant(std::size_t index, std::size_t realisation = 0) const;
 
  private:
   std::uint64_t derive(std::uint64_t stream) const;

@@ -28,12 +28,17 @@ struct GainAxis {
   bool include_zero = false;
 };
 
-/// How one gain set did: at every target, from rest on a fresh plant.
+/// How one gain set did: at every target, from rest on a fresh plant, on each of the
+/// experiment's tune_noise_realisations plant-noise realisations.
 struct Evaluation {
   std::vector<double> gains;                   ///< in GainAxis order
-  std::vector<std::optional<double>> t_conv_s;  ///< [target][band], flattened target-major
-  bool oscillating = false;                    ///< sustained oscillation at some target
-  double cost = 0;  ///< Σ T_conv over targets × bands (never = 2 × run length); +inf if oscillating
+  /// [target][band], flattened target-major: the worst over the realisations (never if any
+  /// realisation never converged).
+  std::vector<std::optional<double>> t_conv_s;
+  bool oscillating = false;                    ///< sustained oscillation in some run
+  /// Mean over the realisations of Σ T_conv over targets × bands (never = 2 × run length);
+  /// +inf if oscillating.
+  double cost = 0;
 };
 
 /// One controller's search.
@@ -43,7 +48,7 @@ struct TuneOutcome {
   Evaluation best;
   int candidates = 0;            ///< gain sets evaluated
   int rejected_oscillating = 0;  ///< of those, rejected for sustained oscillation
-  int runs = 0;                  ///< closed-loop runs (candidates × targets)
+  int runs = 0;                  ///< closed-loop runs (candidates × targets × realisations)
   double robot_time_s = 0;       ///< runs × run length: what the search costs on the robot
 };
 
