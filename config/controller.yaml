@@ -58,6 +58,9 @@ controller:
       # Beyond the paper (DESIGN §5), off so the faithful method stays measurable: add the
       # model's bias, estimated from its own prediction error, to its predictions in the loss.
       offset_correction: false
+      # Beyond the paper, off: track a reference trajectory from the measured speed to the
+      # target with this time constant instead of the step target (predictive functional control).
+      reference_time_constant_s: 0.0  # s; 0 = the paper's step target
       offset:
         time_constant_s: 2.0   # s; residual low-pass (a fast one lets acceleration transients through)
         max_offset_kmh: 3.0    # km/h; bound of the estimate (the study saw 0.5-3 km/h of model bias)

@@ -46,8 +46,14 @@ DdcController::DdcController(const ddcnet::Ensemble& model, const DdcParams& par
       history_(model_.shape().state_layout),
       offset_(make_offset(params_)),
       target_buffer_(static_cast<std::size_t>(horizon())) {
+  const double tau = params_.reference_time_constant_s;
+  if (!std::isfinite(tau) || tau < 0) {
+    throw control::ControlError("ddc.reference_time_constant_s = " + std::to_string(tau) +
+                                ": must be >= 0 (0 = the paper's step target)");
+  }
   solution_.commands_deg.reserve(static_cast<std::size_t>(horizon()));
   solution_.predicted_kmh.reserve(static_cast<std::size_t>(horizon()));
+  solution_.reference_kmh.reserve(static_cast<std::size_t>(horizon()));
 }
 
 void DdcController::reset() {
@@ -57,6 +63,7 @@ void DdcController::reset() {
   ticks_.reset();
   solution_.commands_deg.clear();
   solution_.predicted_kmh.clear();
+  solution_.reference_kmh.clear();
   solution_.offset_kmh = 0;
   solution_.loss = 0;
   solution_.valid = false;
@@ -72,16 +79,29 @@ void DdcController::set_model(const ddcnet::Ensemble& model) {
   target_buffer_.resize(static_cast<std::size_t>(horizon()));
 }
 
-std::span<const double> DdcController::target_profile(std::span<const double> target_kmh) {
+std::span<const double> DdcController::target_profile(std::span<const double> target_kmh,
+                                                      double speed_kmh) {
   if (target_kmh.empty()) throw control::ControlError("ddc: target_kmh is empty");
   for (double target : target_kmh) require_finite(target, "target_kmh");
-  const auto n = static_cast<std::size_t>(horizon());
-  if (target_kmh.size() == 1 || target_kmh.size() == n) return target_kmh;
-  if (target_kmh.size() > n) return target_kmh.first(n);
+  const std::size_t n = target_buffer_.size();
+  const double tau = params_.reference_time_constant_s;
+  if (tau <= 0) {
+    if (target_kmh.size() == 1 || target_kmh.size() == n) return target_kmh;
+    if (target_kmh.size() > n) return target_kmh.first(n);
+  }
   // A profile ending before the horizon: the last target holds beyond it.
-  std::copy(target_kmh.begin(), target_kmh.end(), target_buffer_.begin());
-  std::fill(target_buffer_.begin() + static_cast<std::ptrdiff_t>(target_kmh.size()),
-            target_buffer_.end(), target_kmh.back());
+  for (std::size_t k = 0; k < n; ++k) {
+    target_buffer_[k] = target_kmh[std::min(k, target_kmh.size() - 1)];
+  }
+  if (tau > 0) {
+    // r_k = v*_k + (v_t − v*_k) e^{−(k+1) dt / τ}: from the measured speed towards the target.
+    const double decay = std::exp(-params_.nominal_period_s / tau);
+    double remaining = 1.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      remaining *= decay;
+      target_buffer_[k] += (speed_kmh - target_buffer_[k]) * remaining;
+    }
+  }
   return target_buffer_;
 }
 
@@ -92,7 +112,7 @@ double DdcController::step(const control::ControlContext& ctx) {
   require_finite(s.ankle_deg, "ankle_deg");
   require_finite(s.ankle_vel_dps, "ankle_vel_dps");
   require_finite(ctx.last_command_deg, "last_command_deg");
-  const std::span<const double> target = target_profile(ctx.target_kmh);
+  const std::span<const double> target = target_profile(ctx.target_kmh, s.speed_kmh);
   const bool first_tick = ticks_.first_tick();
   const double dt_s = ticks_.advance(ctx.time_s, params_.nominal_period_s);
   // History before the first tick: the command the foot started from.
@@ -105,11 +125,11 @@ double DdcController::step(const control::ControlContext& ctx) {
   row.acceleration_mps2 = s.accel_mps2;
   row.joint_angle_deg = s.ankle_deg;
   row.joint_velocity_dps = s.ankle_vel_dps;
-  row.target_kmh = target.front();
+  row.target_kmh = ctx.target_kmh.front();
   const std::span<const double> state = history_.state(row);
 
   double offset_kmh = 0;
-  if (offset_) offset_kmh = offset_->update(s.speed_kmh, target.front(), dt_s);
+  if (offset_) offset_kmh = offset_->update(s.speed_kmh, ctx.target_kmh.front(), dt_s);
   const std::span<const double> offset =
       offset_ ? std::span<const double>(&offset_kmh, 1) : std::span<const double>();
   const ddcnet::DdcOptimizer::Solution solved = optimizer_.solve(state, target, offset);
@@ -117,6 +137,10 @@ double DdcController::step(const control::ControlContext& ctx) {
 
   solution_.commands_deg.assign(solved.commands_deg.begin(), solved.commands_deg.end());
   solution_.predicted_kmh.assign(solved.predicted_kmh.begin(), solved.predicted_kmh.end());
+  solution_.reference_kmh.resize(static_cast<std::size_t>(horizon()));
+  for (std::size_t k = 0; k < solution_.reference_kmh.size(); ++k) {
+    solution_.reference_kmh[k] = target[target.size() == 1 ? 0 : k];
+  }
   solution_.offset_kmh = offset_kmh;
   solution_.loss = solved.loss;
   solution_.valid = true;

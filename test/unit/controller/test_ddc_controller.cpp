@@ -199,6 +199,34 @@ TEST(DdcController, LossIsTrackingErrorAgainstTheProfilePlusSmoothness) {
   EXPECT_NEAR(s.loss, expected, 1e-3 * std::max(1.0, expected));
 }
 
+TEST(DdcController, AReferenceTimeConstantTracksATrajectoryFromTheMeasuredSpeed) {
+  // r_k = v* + (v_t − v*) e^{−(k+1) dt / τ}, and the optimizer is driven with exactly it.
+  const ddcnet::Model model = make_model(4);
+  ddc::controller::DdcParams params = ddc_params();
+  params.reference_time_constant_s = 1.0;
+  DdcController controller(model, params);
+  controller.step(context(0.0, {10.0}));
+  const DdcController::Solution& s = controller.last_solution();
+  ASSERT_EQ(s.reference_kmh.size(), static_cast<std::size_t>(kHorizon));
+  std::vector<double> expected;
+  for (int k = 0; k < kHorizon; ++k) {
+    expected.push_back(10.0 + (kState.speed_kmh - 10.0) * std::exp(-(k + 1) * kPeriodS / 1.0));
+    EXPECT_NEAR(s.reference_kmh[static_cast<std::size_t>(k)], expected.back(), 1e-12) << k;
+  }
+  ddcnet::DdcOptimizer optimizer(model, optimizer_params());
+  const std::vector<double> raw{kState.speed_kmh, kState.accel_mps2, kState.ankle_deg,
+                                kState.ankle_vel_dps};
+  const ddcnet::DdcOptimizer::Solution direct = optimizer.solve(raw, expected);
+  EXPECT_EQ(s.commands_deg, std::vector<double>(direct.commands_deg.begin(), direct.commands_deg.end()));
+
+  // Off (the paper): the step target itself.
+  DdcController paper(model, ddc_params());
+  paper.step(context(0.0, {10.0}));
+  EXPECT_EQ(paper.last_solution().reference_kmh, std::vector<double>(kHorizon, 10.0));
+  params.reference_time_constant_s = -1.0;
+  EXPECT_THROW(DdcController(model, params), control::ControlError);
+}
+
 TEST(DdcController, HotSwapsTheModelBetweenSteps) {
   const ddcnet::Model a = make_model(5);
   const ddcnet::Model b = make_model(6);

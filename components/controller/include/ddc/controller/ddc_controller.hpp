@@ -26,6 +26,14 @@ struct DdcParams {
   /// tracking error.
   bool offset_correction = false;
   ddcnet::OffsetParams offset;    ///< the estimator, when offset_correction
+  /// Beyond the paper (0 = off, the paper's step target): the loss tracks a reference
+  /// trajectory that starts at the measured speed and approaches the target with this time
+  /// constant [s], r_k = v*_k + (v_t − v*_k) · exp(−(k+1) · nominal_period_s / τ) — the
+  /// reference trajectory of predictive functional control. A step target asks the model for
+  /// the fastest rise it believes in; with a delayed, ramped drivetrain the optimum is then
+  /// bang-bang (full pedal, release at the last moment), and any timing error of the model
+  /// overshoots. ≥ 0.
+  double reference_time_constant_s = 0;
   double nominal_period_s = 0.2;  ///< t_interval [s]: the dt of the first tick after reset
 };
 
@@ -49,6 +57,7 @@ class DdcController final : public control::Controller {
   struct Solution {
     std::vector<double> commands_deg;   ///< u_{t+1..t+N} [deg]; [0] was sent
     std::vector<double> predicted_kmh;  ///< s_{t+1..t+N} the model predicts for them [km/h], without the offset
+    std::vector<double> reference_kmh;  ///< s*_{t+1..t+N} the loss tracked [km/h]: the target profile, or the reference trajectory
     double offset_kmh = 0;              ///< offset added to the predictions in the loss [km/h] (0 when off)
     double loss = 0;                    ///< tracking + smoothness loss of that sequence
     bool valid = false;                 ///< false until the first step() after construction/reset()
@@ -88,8 +97,9 @@ class DdcController final : public control::Controller {
  private:
   /// @p model if this controller can drive it; else throws control::ControlError.
   static const ddcnet::Ensemble& checked(const ddcnet::Ensemble& model, std::string_view what);
-  /// ctx.target_kmh as the optimizer wants it: 1 value, or exactly horizon() values.
-  std::span<const double> target_profile(std::span<const double> target_kmh);
+  /// ctx.target_kmh as the optimizer wants it: 1 value, or exactly horizon() values; with a
+  /// reference time constant, the reference trajectory from @p speed_kmh towards it.
+  std::span<const double> target_profile(std::span<const double> target_kmh, double speed_kmh);
 
   // The current model and the params are kept so reset() can rebuild the optimizer: its own
   // reset() forgets the warm start but does not restart the generator.
