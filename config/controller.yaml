@@ -28,16 +28,16 @@ controller:
     # x 40 s per PID = 41760 s = 11.6 h of robot time each, against 60 s of exploration for DDC).
     # Re-run it whenever plant.yaml or the protocol changes; do not hand-tune.
     pid1:
-      kp: 3.3278572310584464   # deg per km/h
-      ki: 1.0636591793889971   # deg per km/h s
-      kd: 2.108482517142912    # deg per km/h/s, on -dv/dt
+      kp: 3.537619283708793    # deg per km/h
+      ki: 0.9791492570700817   # deg per km/h s
+      kd: 1.8258706362741892   # deg per km/h/s, on -dv/dt
       offset_deg: 12.0         # deg; output bias = the pedal contact angle (plant.yaml pedal.contact_deg)
       derivative_tau_s: 0.4    # s; low-pass of dv/dt
       slew_rate_dps: 0.0       # deg/s; 0 = no slew limit
     pid2:
-      kp: 3.556558820077847    # deg/s per km/h/s
+      kp: 1.499788418664912    # deg/s per km/h/s
       kd: 2.659147948472493    # deg per km/h/s
-      t_delay_s: 1.7320508075688774  # s; a_target = (v_target - v) / t_delay
+      t_delay_s: 0.7208434242404262  # s; a_target = (v_target - v) / t_delay
       initial_deg: 12.0        # deg; command at reset = the pedal contact angle
 
     random:                    # exploration rule (DESIGN §5)

@@ -70,3 +70,6 @@ ddc_experiment:
       oscillation_window_s: 10.0
       oscillation_hysteresis: 0.02
       oscillation_max_crossings: 4
+      # ... and the band is at least 3 sensor-noise rms wide (plant sensors.speed_noise_kmh),
+      # so a noisy sensor's own excursions are not taken for a limit cycle.
+      oscillation_noise_sigmas: 3.0

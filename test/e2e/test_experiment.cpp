@@ -606,6 +606,9 @@ TEST(Oscillation, CountsOnlySignChangesThroughTheHysteresisBandInTheWindow) {
   EXPECT_EQ(exp::error_sign_changes(e, 10.0, rule), 4);
   // A band wider than the amplitude sees nothing.
   EXPECT_EQ(exp::error_sign_changes(e, 10.0, {10.0, 0.06, 4}), 0);
+  // A sensor this noisy (3 × 0.2 km/h rms = ±0.6 km/h) widens the band past the amplitude too.
+  EXPECT_EQ(exp::error_sign_changes(e, 10.0, rule, 0.2), 0);
+  EXPECT_EQ(exp::error_sign_changes(e, 10.0, rule, 0.05), 4);  // ±0.15 < ±0.2: the 2 % band rules
 }
 
 TEST(Results, JsonWritesNullForNeverConverged) {

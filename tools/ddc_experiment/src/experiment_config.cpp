@@ -156,6 +156,9 @@ ExperimentConfig declare_experiment_config(core::ParameterStore& store) {
   c.oscillation.max_crossings =
       static_cast<int>(integer(store, "tune.oscillation_max_crossings", c.oscillation.max_crossings,
                                1, 100000, "this many sign changes in the window = oscillating"));
+  c.oscillation.noise_sigmas =
+      real(store, "tune.oscillation_noise_sigmas", c.oscillation.noise_sigmas, 0.0, 100.0,
+           "the band is at least this many speed-noise rms wide");
   c.tune_grid_points = static_cast<int>(
       integer(store, "tune.grid_points", c.tune_grid_points, 2, 50, "grid points per gain"));
   c.tune_refine_rounds = static_cast<int>(integer(store, "tune.refine_rounds", c.tune_refine_rounds,

@@ -66,7 +66,8 @@ Evaluation evaluate(const ExperimentSetup& setup, control::Controller& controlle
           worst = std::max(*worst, *t);
         }
       }
-      if (error_sign_changes(episode, target, config.oscillation) >=
+      if (error_sign_changes(episode, target, config.oscillation,
+                             setup.plant.sensors.speed_noise_kmh) >=
           config.oscillation.max_crossings) {
         e.oscillating = true;
       }
@@ -176,10 +177,12 @@ control::Pid2Params with_gains(control::Pid2Params p, const std::vector<double>&
 
 }  // namespace
 
-int error_sign_changes(const Episode& episode, double target_kmh, const OscillationRule& rule) {
+int error_sign_changes(const Episode& episode, double target_kmh, const OscillationRule& rule,
+                       double speed_noise_kmh) {
   if (episode.frame_time_s.empty()) return 0;
   const double start_s = episode.frame_time_s.back() - rule.window_s;
-  const double band = rule.hysteresis_fraction * target_kmh;
+  const double band =
+      std::max(rule.hysteresis_fraction * target_kmh, rule.noise_sigmas * speed_noise_kmh);
   int side = 0;  // +1 above the band, −1 below, 0 not yet left it
   int changes = 0;
   for (std::size_t i = 0; i < episode.frame_time_s.size(); ++i) {

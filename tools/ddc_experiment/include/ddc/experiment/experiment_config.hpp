@@ -16,11 +16,14 @@ inline constexpr const char* kExperimentNodeName = "ddc_experiment";
 
 /// When a PID run counts as oscillating (tune-pid rejects such gains): in the last window_s of
 /// the run the speed error v − target changes sign, through a hysteresis band of
-/// ±hysteresis_fraction · target, at least max_crossings times.
+/// ±max(hysteresis_fraction · target, noise_sigmas · the plant's speed-sensor noise rms), at
+/// least max_crossings times. The noise term keeps a noisy sensor's own excursions from
+/// counting as a limit cycle (with ±2 % alone, the noisy plant rejected every fast gain set).
 struct OscillationRule {
   double window_s = 10.0;
   double hysteresis_fraction = 0.02;
   int max_crossings = 4;
+  double noise_sigmas = 3.0;
 };
 
 /// Closed-loop refit during each DDC evaluation run (beyond the paper, issue 7 item 4; see

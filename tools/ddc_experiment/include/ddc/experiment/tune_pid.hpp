@@ -15,9 +15,10 @@
 namespace ddc::experiment {
 
 /// Number of sign changes of v − target in the last rule.window_s of the run, counting a
-/// change only when the error passes through the whole band ±hysteresis·target (so sensor
-/// noise inside the band does not count).
-int error_sign_changes(const Episode& episode, double target_kmh, const OscillationRule& rule);
+/// change only when the error passes through the whole band ±max(hysteresis · target,
+/// noise_sigmas · speed_noise_kmh) (so sensor noise inside the band does not count).
+int error_sign_changes(const Episode& episode, double target_kmh, const OscillationRule& rule,
+                       double speed_noise_kmh = 0.0);
 
 /// One tunable gain: searched log-spaced over [min, max], with 0 as an extra grid value when
 /// include_zero (e.g. a derivative gain that may be best off).
