@@ -37,13 +37,13 @@ controller:
     # PID gains: the result of tune-pid on the nominal plant (config/plant.yaml), written
     # here unchanged from its output (tuned_gains.yaml) by:
     #   ddc_experiment tune-pid --out /tmp/tune_nominal
-    # (seed 1, experiment.yaml's protocol; 174 gain sets x 2 targets x 40 s per PID =
-    # 13920 s = 3.9 h of robot time each, against 60 s of exploration for DDC).
+    # (seed 1, experiment.yaml's protocol; 174 gain sets x 2 targets x 3 noise realisations
+    # x 40 s per PID = 41760 s = 11.6 h of robot time each, against 60 s of exploration for DDC).
     # Re-run it whenever plant.yaml or the protocol changes; do not hand-tune.
     pid1:
-      kp: 3.3278572310584464   # deg per km/h
-      ki: 1.0636591793889971   # deg per km/h s
-      kd: 2.108482517142912    # deg per km/h/s, on -dv/dt
+      kp: 3.537619283708793    # deg per km/h
+      ki: 0.9791492570700817   # deg per km/h s
+      kd: 1.8258706362741892   # deg per km/h/s, on -dv/dt
       offset_deg: 12.0         # deg; output bias = the pedal contact angle (plant.yaml pedal.contact_deg)
       derivative_tau_s: 0.4    # s; low-pass of dv/dt
       slew_rate_dps: 0.0       # deg/s; 0 = no slew limit
@@ -71,6 +71,9 @@ controller:
       # Beyond the paper (DESIGN §5), off so the faithful method stays measurable: add the
       # model's bias, estimated from its own prediction error, to its predictions in the loss.
       offset_correction: false
+      # Beyond the paper, off: track a reference trajectory from the measured speed to the
+      # target with this time constant instead of the step target (predictive functional control).
+      reference_time_constant_s: 0.0  # s; 0 = the paper's step target
       offset:
         time_constant_s: 2.0   # s; residual low-pass (a fast one lets acceleration transients through)
         max_offset_kmh: 3.0    # km/h; bound of the estimate (the study saw 0.5-3 km/h of model bias)

@@ -15,9 +15,10 @@
 namespace ddc::experiment {
 
 /// Number of sign changes of v − target in the last rule.window_s of the run, counting a
-/// change only when the error passes through the whole band ±hysteresis·target (so sensor
-/// noise inside the band does not count).
-int error_sign_changes(const Episode& episode, double target_kmh, const OscillationRule& rule);
+/// change only when the error passes through the whole band ±max(hysteresis · target,
+/// noise_sigmas · speed_noise_kmh) (so sensor noise inside the band does not count).
+int error_sign_changes(const Episode& episode, double target_kmh, const OscillationRule& rule,
+                       double speed_noise_kmh = 0.0);
 
 /// One tunable gain: searched log-spaced over [min, max], with 0 as an extra grid value when
 /// include_zero (e.g. a derivative gain that may be best off).
@@ -28,12 +29,17 @@ struct GainAxis {
   bool include_zero = false;
 };
 
-/// How one gain set did: at every target, from rest on a fresh plant.
+/// How one gain set did: at every target, from rest on a fresh plant, on each of the
+/// experiment's tune_noise_realisations plant-noise realisations.
 struct Evaluation {
   std::vector<double> gains;                   ///< in GainAxis order
-  std::vector<std::optional<double>> t_conv_s;  ///< [target][band], flattened target-major
-  bool oscillating = false;                    ///< sustained oscillation at some target
-  double cost = 0;  ///< Σ T_conv over targets × bands (never = 2 × run length); +inf if oscillating
+  /// [target][band], flattened target-major: the worst over the realisations (never if any
+  /// realisation never converged).
+  std::vector<std::optional<double>> t_conv_s;
+  bool oscillating = false;                    ///< sustained oscillation in some run
+  /// Mean over the realisations of Σ T_conv over targets × bands (never = 2 × run length);
+  /// +inf if oscillating.
+  double cost = 0;
 };
 
 /// One controller's search.
@@ -43,7 +49,7 @@ struct TuneOutcome {
   Evaluation best;
   int candidates = 0;            ///< gain sets evaluated
   int rejected_oscillating = 0;  ///< of those, rejected for sustained oscillation
-  int runs = 0;                  ///< closed-loop runs (candidates × targets)
+  int runs = 0;                  ///< closed-loop runs (candidates × targets × realisations)
   double robot_time_s = 0;       ///< runs × run length: what the search costs on the robot
 };
 
