@@ -81,3 +81,4 @@ controller:
         ki_per_s: 0.0          # 1/s; integral on the tracking error, 0 = off
         max_integral_kmh: 2.0  # km/h
         integrate_within_fraction: 0.0  # 1; integrate only within this fraction of the target (anti-windup during the rise), 0 = always
+        per_step: false        # true: an offset per horizon step, each from its own k-step residual (a bias that grows along the horizon)

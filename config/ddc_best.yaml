@@ -1,7 +1,10 @@
-# Beyond the paper (issue 7): the DDC configuration that did best on the NOMINAL plant, seeds 1-5,
-# among the combinations of the mechanisms tried (README, "Beyond the paper"). Applied unchanged
-# to every plant of the family (config/family.yaml); used as an overlay over experiment.yaml and
-# controller.yaml:   ddc_experiment run --overlay config/ddc_best.yaml
+# Beyond the paper (issue 7): the DDC configuration that did best among the combinations of the
+# mechanisms tried (README, "Beyond the paper"). Chosen in two rounds: the history/delta/
+# exploration/offset/integral part on the NOMINAL plant, seeds 1-5; then the per-step offset
+# and the smoothness weight on development seeds 6-10 over the whole family, so that seeds 1-5,
+# the family's evaluation seeds, did not choose them. Applied unchanged to every plant of the
+# family (config/family.yaml); used as an overlay over experiment.yaml and controller.yaml:
+#   ddc_experiment run --overlay config/ddc_best.yaml
 # The data budget is unchanged: 60 s of exploration.
 ddc_experiment:
   ros__parameters:
@@ -14,7 +17,9 @@ ddc_experiment:
 controller:
   ros__parameters:
     ddc:
-      offset_correction: true  # add the model's bias, estimated from its own 1-step prediction error
+      alpha: 100.0             # smoothness weight (paper 30): of 10, 30, 100 on seeds 6-10, the least overshoot at the same speed
+      offset_correction: true  # add the model's bias, estimated from its own prediction error
       offset:
+        per_step: true         # an offset per horizon step: the failing models' error grows from 0.3 km/h at 1 step to 1-1.7 at 30
         ki_per_s: 0.3          # 1/s; integral on the tracking error removes the steady error the residual cannot explain
         integrate_within_fraction: 0.2  # 1; integrate only within 20 % of the target: no windup while rising from rest

@@ -1,9 +1,10 @@
 // Benchmarks of DDC-Net on one thread:
 //   BM_ControlStep     one full control step (paper parameters, paper-shape trained model);
 //                      counters p50_us / p99_us over every timed step
-//   BM_ControlStepBest the step with every option beyond the paper on: state with the last
-//                      3 commands and 2 speeds, an ensemble of 3 networks, the offset estimate
-//                      (history, estimator and solve are all timed)
+//   BM_ControlStepBest the step of config/ddc_best.yaml and more: state with the last 5
+//                      commands and 5 speeds, delta outputs, the per-step offset estimate with
+//                      its integral — plus an ensemble of 3 networks, which ddc_best does not
+//                      use, as an upper bound (history, estimator and solve are all timed)
 //   BM_Train           one full training run: 300 samples (270 windows), 100 epochs
 //   BM_ForwardBackward one training-mode forward + backward (weights and inputs), batch 11
 // plus the control network's own pass, for comparison.
@@ -111,8 +112,9 @@ BENCHMARK(BM_ControlStep)->Unit(benchmark::kMicrosecond);
 
 NetworkShape best_shape() {
   NetworkShape shape;
-  shape.state_layout = {3, 2};
+  shape.state_layout = {5, 5};
   shape.state_dim = shape.state_layout.state_dim();
+  shape.output_mode = OutputMode::kDelta;
   return shape;
 }
 
@@ -123,15 +125,21 @@ const Ensemble& best_ensemble() {
 }
 
 void BM_ControlStepBest(benchmark::State& state) {
-  DdcOptimizer optimizer(best_ensemble(), OptimizerParams{});
+  OptimizerParams params;
+  params.alpha = 100;
+  DdcOptimizer optimizer(best_ensemble(), params);
   StateHistory history(best_shape().state_layout);
-  OffsetEstimator estimator;
+  OffsetParams offset;
+  offset.per_step = true;
+  offset.ki_per_s = 0.3;
+  offset.integrate_within_fraction = 0.2;
+  OffsetEstimator estimator(offset);
   StreamRow now{0.0, 6.0, 0.3, 14.0, 2.0, 0.0, 10.0};
   const double target = 10.0;
   const auto step = [&] {
     const std::span<const double> i_t = history.state(now);
-    const double offset = estimator.update(now.velocity_kmh, target, 0.2);
-    const auto solution = optimizer.solve(i_t, std::span(&target, 1), std::span(&offset, 1));
+    estimator.update(now.velocity_kmh, target, 0.2);
+    const auto solution = optimizer.solve(i_t, std::span(&target, 1), estimator.offsets_kmh());
     estimator.record_prediction(solution.predicted_kmh);
     now.command_deg = solution.commands_deg[0];
     history.push(now);

@@ -191,6 +191,8 @@ ControllerParams controller_params(Target store) {
   offset.integrate_within_fraction = declare_double(
       store, "ddc.offset.integrate_within_fraction", offset.integrate_within_fraction, 0.0, 10.0,
       "integrate only while |target - v| <= this fraction of the target; 0 = always");
+  offset.per_step = declare_bool(store, "ddc.offset.per_step", offset.per_step,
+                                 "one offset per horizon step from the k-step residuals");
   p.ddc.reference_time_constant_s = declare_double(
       store, "ddc.reference_time_constant_s", p.ddc.reference_time_constant_s, 0.0, 60.0,
       "time constant of the reference trajectory from the measured speed to the target [s]; 0 = the paper's step");

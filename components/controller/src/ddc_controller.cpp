@@ -130,8 +130,9 @@ double DdcController::step(const control::ControlContext& ctx) {
 
   double offset_kmh = 0;
   if (offset_) offset_kmh = offset_->update(s.speed_kmh, ctx.target_kmh.front(), dt_s);
-  const std::span<const double> offset =
-      offset_ ? std::span<const double>(&offset_kmh, 1) : std::span<const double>();
+  // One value, or one per horizon step (per_step; none before the first recorded prediction).
+  std::span<const double> offset = offset_ ? offset_->offsets_kmh() : std::span<const double>();
+  if (!offset.empty() && offset.size() != 1 && std::ssize(offset) != horizon()) offset = {};
   const ddcnet::DdcOptimizer::Solution solved = optimizer_.solve(state, target, offset);
   if (offset_) offset_->record_prediction(solved.predicted_kmh);
 

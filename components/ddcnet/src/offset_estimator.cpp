@@ -38,6 +38,7 @@ OffsetEstimator::OffsetEstimator(const OffsetParams& params) : params_(params) {
 
 void OffsetEstimator::reset() {
   recorded_ = 0;
+  std::fill(step_disturbance_kmh_.begin(), step_disturbance_kmh_.end(), 0.0);
   disturbance_kmh_ = 0;
   integral_kmh_ = 0;
 }
@@ -46,12 +47,25 @@ double OffsetEstimator::update(double measured_kmh, double target_kmh, double dt
   if (!std::isfinite(measured_kmh)) fail("measured_kmh", measured_kmh, "finite");
   if (!std::isfinite(target_kmh)) fail("target_kmh", target_kmh, "finite");
   if (!(std::isfinite(dt_s) && dt_s > 0)) fail("dt_s", dt_s, "> 0");
+  const double gain = dt_s / (params_.time_constant_s + dt_s);  // backward Euler
+  if (params_.per_step && horizon_ > 0) {
+    // d_k from the solve k ticks ago (slot (recorded_ − k) mod N), for every k it exists for.
+    const long n = horizon_;
+    for (long k = 1; k <= n && k <= recorded_; ++k) {
+      const auto slot = static_cast<std::size_t>((recorded_ - k) % n);
+      const double predicted = step_predictions_kmh_[slot * static_cast<std::size_t>(n) +
+                                                     static_cast<std::size_t>(k - 1)];
+      double& d = step_disturbance_kmh_[static_cast<std::size_t>(k - 1)];
+      d += gain * ((measured_kmh - predicted) - d);
+      d = std::clamp(d, -params_.max_offset_kmh, params_.max_offset_kmh);
+    }
+    disturbance_kmh_ = step_disturbance_kmh_.front();
+  }
   const long k = params_.prediction_lag_ticks;
-  if (recorded_ >= k) {
+  if (!params_.per_step && recorded_ >= k) {
     // The solve k ticks ago stored its prediction for this tick in the slot now due.
     const double predicted = predictions_kmh_[static_cast<std::size_t>(recorded_ % k)];
     const double residual = measured_kmh - predicted;
-    const double gain = dt_s / (params_.time_constant_s + dt_s);  // backward Euler
     disturbance_kmh_ += gain * (residual - disturbance_kmh_);
     disturbance_kmh_ =
         std::clamp(disturbance_kmh_, -params_.max_offset_kmh, params_.max_offset_kmh);
@@ -67,6 +81,27 @@ double OffsetEstimator::update(double measured_kmh, double target_kmh, double dt
 }
 
 void OffsetEstimator::record_prediction(std::span<const double> predicted_kmh) {
+  if (params_.per_step) {
+    if (predicted_kmh.empty()) throw DdcNetError("offset: record_prediction got no predictions");
+    for (double value : predicted_kmh) {
+      if (!std::isfinite(value)) fail("predicted_kmh[k]", value, "finite");
+    }
+    const auto n = static_cast<int>(predicted_kmh.size());
+    if (n != horizon_) {  // first call, or a model with another horizon: start over
+      horizon_ = n;
+      step_predictions_kmh_.assign(predicted_kmh.size() * predicted_kmh.size(), 0.0);
+      step_disturbance_kmh_.assign(predicted_kmh.size(), 0.0);
+      step_offsets_kmh_.assign(predicted_kmh.size(), 0.0);
+      recorded_ = 0;
+      disturbance_kmh_ = 0;
+    }
+    const auto slot = static_cast<std::size_t>(recorded_ % horizon_);
+    std::copy(predicted_kmh.begin(), predicted_kmh.end(),
+              step_predictions_kmh_.begin() +
+                  static_cast<std::ptrdiff_t>(slot * predicted_kmh.size()));
+    ++recorded_;
+    return;
+  }
   const auto k = static_cast<std::size_t>(params_.prediction_lag_ticks);
   if (predicted_kmh.size() < k) {
     throw DdcNetError("offset: record_prediction got " + std::to_string(predicted_kmh.size()) +
@@ -76,6 +111,17 @@ void OffsetEstimator::record_prediction(std::span<const double> predicted_kmh) {
   if (!std::isfinite(value)) fail("predicted_kmh[k-1]", value, "finite");
   predictions_kmh_[static_cast<std::size_t>(recorded_) % k] = value;
   ++recorded_;
+}
+
+std::span<const double> OffsetEstimator::offsets_kmh() {
+  if (!params_.per_step) {
+    scalar_offset_kmh_ = offset_kmh();
+    return {&scalar_offset_kmh_, 1};
+  }
+  for (std::size_t k = 0; k < step_offsets_kmh_.size(); ++k) {
+    step_offsets_kmh_[k] = step_disturbance_kmh_[k] - integral_kmh_;
+  }
+  return step_offsets_kmh_;
 }
 
 }  // namespace ddc::ddcnet

@@ -357,6 +357,35 @@ TEST(DdcController, OffsetCorrectionFiltersTheOneStepPredictionError) {
   EXPECT_NE(expected, 0.0);
 }
 
+TEST(DdcController, PerStepOffsetDrivesTheOptimizerWithOneOffsetPerStep) {
+  // The controller must hand the optimizer the estimator's per-step offsets, element for
+  // element: replay the same ticks with an estimator and optimizer of our own.
+  const ddcnet::Model model = make_model(9);
+  ddc::controller::DdcParams params = ddc_params();
+  params.offset_correction = true;
+  params.offset.per_step = true;
+  DdcController controller(model, params);
+  ddcnet::DdcOptimizer optimizer(model, optimizer_params());
+  ddcnet::OffsetEstimator estimator(params.offset);
+  const double target = 8.0;
+  for (int tick = 0; tick < 4; ++tick) {
+    control::ControlState state = kState;
+    state.speed_kmh = 6.5 + 0.4 * tick;
+    controller.step(context(tick * kPeriodS, {target}, state));
+    estimator.update(state.speed_kmh, target, kPeriodS);
+    const std::vector<double> raw{state.speed_kmh, state.accel_mps2, state.ankle_deg,
+                                  state.ankle_vel_dps};
+    const std::span<const double> offsets = estimator.offsets_kmh();
+    EXPECT_EQ(offsets.size(), tick == 0 ? 0u : static_cast<std::size_t>(kHorizon));
+    const ddcnet::DdcOptimizer::Solution direct =
+        optimizer.solve(raw, std::span(&target, 1), offsets);
+    estimator.record_prediction(direct.predicted_kmh);
+    EXPECT_EQ(controller.last_solution().loss, direct.loss) << "tick " << tick;
+    EXPECT_EQ(controller.last_solution().offset_kmh, estimator.offset_kmh()) << "tick " << tick;
+  }
+  EXPECT_NE(estimator.offsets_kmh()[0], estimator.offsets_kmh()[kHorizon - 1]);  // per step
+}
+
 TEST(DdcController, OffsetIsZeroWhenCorrectionIsOff) {
   DdcController controller(make_model(9), ddc_params());
   const std::vector<double> target{8.0};

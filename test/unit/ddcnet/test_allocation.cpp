@@ -141,5 +141,35 @@ TEST(Allocation, StepWithEveryOptionAllocatesNothingAfterTheFirstCall) {
   EXPECT_EQ(steady, 0);
 }
 
+// The per-step offset allocates at its first recorded prediction only.
+TEST(Allocation, StepWithThePerStepOffsetAllocatesNothingAfterTheFirstCall) {
+  TrainOptions options;
+  options.epochs = 2;
+  NetworkShape shape;
+  shape.state_layout = {5, 5};
+  shape.state_dim = shape.state_layout.state_dim();
+  shape.output_mode = OutputMode::kDelta;
+  const std::vector<StreamRow> stream = test::synthetic_stream(300, 1);
+  DdcOptimizer optimizer(train(stream, shape, options).model, OptimizerParams{});
+  StateHistory history(shape.state_layout);
+  OffsetParams offset_params;
+  offset_params.per_step = true;
+  offset_params.ki_per_s = 0.3;
+  OffsetEstimator estimator(offset_params);
+  const double target = 8.0;
+  const auto step = [&](std::size_t t) {
+    const std::span<const double> state = history.state(stream[t]);
+    estimator.update(stream[t].velocity_kmh, target, 0.2);
+    const auto solution = optimizer.solve(state, std::span(&target, 1), estimator.offsets_kmh());
+    estimator.record_prediction(solution.predicted_kmh);
+    history.push(stream[t]);
+  };
+  step(0);
+  const long steady = allocations_during([&] {
+    for (std::size_t t = 1; t < 40; ++t) step(t);
+  });
+  EXPECT_EQ(steady, 0);
+}
+
 }  // namespace
 }  // namespace ddc::ddcnet

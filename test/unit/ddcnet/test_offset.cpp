@@ -134,6 +134,80 @@ TEST(OffsetEstimator, ConditionalIntegrationIgnoresTheRiseFromRest) {
   EXPECT_EQ(always.integral_kmh(), 2.0);
 }
 
+TEST(OffsetEstimator, PerStepEstimatesABiasThatGrowsAlongTheHorizon) {
+  // A model whose k-step prediction is b·k too low (e.g. it misses a steady acceleration):
+  // the car holds 5 km/h, every solve predicts 5 − b·k for step k. Each d_k must converge to
+  // its own b·k; one offset from one lag could only match one of them.
+  constexpr int kSteps = 6;
+  constexpr double kB = 0.25;
+  OffsetParams p = filter_only(100.0);
+  p.per_step = true;
+  OffsetEstimator estimator(p);
+  EXPECT_TRUE(estimator.offsets_kmh().empty());  // no prediction recorded yet
+  std::array<double, kSteps> prediction{};
+  for (int k = 1; k <= kSteps; ++k) prediction[k - 1] = 5.0 - kB * k;
+  estimator.record_prediction(prediction);
+  // Tick 1: only the 1-step residual exists (0.25); d_2.. have not moved yet.
+  estimator.update(5.0, 5.0, kDt);
+  std::span<const double> d = estimator.offsets_kmh();
+  ASSERT_EQ(d.size(), static_cast<std::size_t>(kSteps));
+  EXPECT_DOUBLE_EQ(d[0], kB * kDt / (kTau + kDt));
+  for (int k = 2; k <= kSteps; ++k) EXPECT_EQ(d[k - 1], 0.0) << k;
+  estimator.record_prediction(prediction);
+  constexpr int kTicks = 150;  // 30 s = 15 τ
+  for (int n = 2; n <= kTicks; ++n) {
+    estimator.update(5.0, 5.0, kDt);
+    estimator.record_prediction(prediction);
+  }
+  d = estimator.offsets_kmh();
+  for (int k = 1; k <= kSteps; ++k) {
+    // d_k has seen kTicks − k + 1 residuals of b·k.
+    const double expected = kB * k * (1 - std::pow(kTau / (kTau + kDt), kTicks - k + 1));
+    EXPECT_NEAR(d[k - 1], expected, 1e-12) << k;
+    EXPECT_NEAR(d[k - 1], kB * k, 1e-3) << k;
+  }
+  EXPECT_EQ(estimator.offset_kmh(), d[0]);  // the scalar view is step 1's
+}
+
+TEST(OffsetEstimator, PerStepComparesEachStepWithThePredictionMadeThatManyTicksAgo) {
+  OffsetParams p = filter_only(100.0);
+  p.per_step = true;
+  p.ki_per_s = 0.5;  // the integral is subtracted from every step alike
+  OffsetEstimator estimator(p);
+  // Solve n predicts 100n + k for its step k.
+  const auto predict = [&](int n) {
+    estimator.record_prediction(std::array<double, 3>{100.0 * n + 1, 100.0 * n + 2, 100.0 * n + 3});
+  };
+  predict(0);
+  estimator.update(0.0, 0.0, kDt);
+  predict(1);
+  estimator.update(0.0, 0.0, kDt);
+  predict(2);
+  // Tick 3, measured 300: step 1 from solve 2 (201), step 2 from solve 1 (102), step 3 from
+  // solve 0 (3); the car is 1 km/h below a 301 km/h target, so i = ki · 1 · dt = 0.1.
+  const double g = kDt / (kTau + kDt);
+  const double d1_before = estimator.offsets_kmh()[0];
+  const double d2_before = estimator.offsets_kmh()[1];
+  estimator.update(300.0, 301.0, kDt);
+  const std::span<const double> d = estimator.offsets_kmh();
+  EXPECT_DOUBLE_EQ(d[0], d1_before + g * ((300.0 - 201.0) - d1_before) - 0.1);
+  EXPECT_DOUBLE_EQ(d[1], d2_before + g * ((300.0 - 102.0) - d2_before) - 0.1);
+  EXPECT_DOUBLE_EQ(d[2], g * (300.0 - 3.0) - 0.1);  // its first residual
+  // A model with another horizon starts the estimate over at that length.
+  estimator.record_prediction(std::array<double, 2>{1.0, 2.0});
+  ASSERT_EQ(estimator.offsets_kmh().size(), 2u);
+  EXPECT_EQ(estimator.disturbance_kmh(), 0.0);
+}
+
+TEST(OffsetEstimator, ScalarModeHandsOutOneOffset) {
+  OffsetEstimator estimator(filter_only());
+  BiasedWorld world(estimator);
+  world.tick(1.0, 4.0);
+  const std::span<const double> d = estimator.offsets_kmh();
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0], estimator.offset_kmh());
+}
+
 TEST(OffsetEstimator, RejectsBadParametersAndInput) {
   OffsetParams p;
   p.time_constant_s = 0;
