@@ -1,8 +1,9 @@
 # Beyond the paper (issue 7): the DDC configuration that did best among the combinations of the
-# mechanisms tried (README, "Beyond the paper"). Chosen in two rounds: the history/delta/
+# mechanisms tried (README, "Beyond the paper"). Chosen in three rounds: the history/delta/
 # exploration/offset/integral part on the NOMINAL plant, seeds 1-5; then the per-step offset
-# and the smoothness weight on development seeds 6-10 over the whole family, so that seeds 1-5,
-# the family's evaluation seeds, did not choose them. Applied unchanged to every plant of the
+# and the smoothness weight on development seeds 6-10 over the whole family, and the ensemble
+# on seeds 6-15 over the whole family, so that seeds 1-5, the family's evaluation seeds, did
+# not choose them. Applied unchanged to every plant of the
 # family (config/family.yaml); used as an overlay over experiment.yaml and controller.yaml:
 #   ddc_experiment run --overlay config/ddc_best.yaml
 # The data budget is unchanged: 60 s of exploration.
@@ -14,6 +15,7 @@ ddc_experiment:
       past_commands: 5         # K = 5 commands (1 s) before tick t in the initial state: the drivetrain's 0.5 s delay and tip-in ramp
       past_speeds: 5           # M = 5 speeds (1 s) before tick t: the speed trend the 4-value state cannot hold
       delta_output: true       # predict s_{t+k} - v_t: the network learns the change, not the level
+      ensemble_members: 3      # round 3: the optimizer uses the mean of 3 networks (seeds 6-15: no run that never converges, 3 instead of 6 over 10 s)
 controller:
   ros__parameters:
     ddc:
