@@ -108,67 +108,53 @@ TEST(Allocation, SolveAllocatesNothingAfterTheFirstCall) {
   EXPECT_EQ(steady, 0);
 }
 
-// The options beyond the paper keep the control step allocation-free: history state,
-// offset estimate, a 3-member ensemble and the offset overload.
-TEST(Allocation, StepWithEveryOptionAllocatesNothingAfterTheFirstCall) {
+/// Allocations of 29 warm control steps (history state, offset estimate, solve, record) of an
+/// ensemble of @p members delta models with state layout @p layout, after a first step.
+long warm_step_allocations(StateLayout layout, int members, const OffsetParams& offset_params,
+                           bool per_step_offsets) {
   TrainOptions options;
   options.epochs = 2;
   NetworkShape shape;
-  shape.state_layout = {3, 2};
+  shape.state_layout = layout;
   shape.state_dim = shape.state_layout.state_dim();
   shape.output_mode = OutputMode::kDelta;
   const std::vector<StreamRow> stream = test::synthetic_stream(300, 1);
-  std::vector<Model> members;
-  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
-    options.seed = seed;
-    members.push_back(train(stream, shape, options).model);
+  std::vector<Model> trained;
+  for (int m = 1; m <= members; ++m) {
+    options.seed = static_cast<std::uint64_t>(m);
+    trained.push_back(train(stream, shape, options).model);
   }
-  DdcOptimizer optimizer(Ensemble(std::move(members)), OptimizerParams{});
+  DdcOptimizer optimizer(Ensemble(std::move(trained)), OptimizerParams{});
   StateHistory history(shape.state_layout);
-  OffsetEstimator estimator;
-  const double target = 8.0;
-  const auto step = [&](std::size_t t) {
-    const std::span<const double> state = history.state(stream[t]);
-    const double offset = estimator.update(stream[t].velocity_kmh, target, 0.2);
-    const auto solution = optimizer.solve(state, std::span(&target, 1), std::span(&offset, 1));
-    estimator.record_prediction(solution.predicted_kmh);
-    history.push(stream[t]);
-  };
-  step(0);
-  const long steady = allocations_during([&] {
-    for (std::size_t t = 1; t < 30; ++t) step(t);
-  });
-  EXPECT_EQ(steady, 0);
-}
-
-// The per-step offset allocates at its first recorded prediction only.
-TEST(Allocation, StepWithThePerStepOffsetAllocatesNothingAfterTheFirstCall) {
-  TrainOptions options;
-  options.epochs = 2;
-  NetworkShape shape;
-  shape.state_layout = {5, 5};
-  shape.state_dim = shape.state_layout.state_dim();
-  shape.output_mode = OutputMode::kDelta;
-  const std::vector<StreamRow> stream = test::synthetic_stream(300, 1);
-  DdcOptimizer optimizer(train(stream, shape, options).model, OptimizerParams{});
-  StateHistory history(shape.state_layout);
-  OffsetParams offset_params;
-  offset_params.per_step = true;
-  offset_params.ki_per_s = 0.3;
   OffsetEstimator estimator(offset_params);
   const double target = 8.0;
   const auto step = [&](std::size_t t) {
     const std::span<const double> state = history.state(stream[t]);
-    estimator.update(stream[t].velocity_kmh, target, 0.2);
-    const auto solution = optimizer.solve(state, std::span(&target, 1), estimator.offsets_kmh());
+    const double offset = estimator.update(stream[t].velocity_kmh, target, 0.2);
+    const auto solution =
+        per_step_offsets ? optimizer.solve(state, std::span(&target, 1), estimator.offsets_kmh())
+                         : optimizer.solve(state, std::span(&target, 1), std::span(&offset, 1));
     estimator.record_prediction(solution.predicted_kmh);
     history.push(stream[t]);
   };
   step(0);
-  const long steady = allocations_during([&] {
-    for (std::size_t t = 1; t < 40; ++t) step(t);
+  return allocations_during([&] {
+    for (std::size_t t = 1; t < 30; ++t) step(t);
   });
-  EXPECT_EQ(steady, 0);
+}
+
+// The options beyond the paper keep the control step allocation-free: history state,
+// offset estimate, a 3-member ensemble and the offset overload.
+TEST(Allocation, StepWithEveryOptionAllocatesNothingAfterTheFirstCall) {
+  EXPECT_EQ(warm_step_allocations({3, 2}, 3, OffsetParams{}, false), 0);
+}
+
+// The per-step offset (config/ddc_best.yaml's) allocates at its first recorded prediction only.
+TEST(Allocation, StepWithThePerStepOffsetAllocatesNothingAfterTheFirstCall) {
+  OffsetParams offset_params;
+  offset_params.per_step = true;
+  offset_params.ki_per_s = 0.3;
+  EXPECT_EQ(warm_step_allocations({5, 5}, 3, offset_params, true), 0);
 }
 
 }  // namespace
