@@ -17,6 +17,7 @@ trainer:
     batch_size: 32              # windows; lowest held-out loss in 100 epochs in ddcnet's tests (train.hpp)
     learning_rate: 0.003        # Adam step size; chosen with batch_size (train.hpp)
     test_fraction: 0.2          # newest 1/5 held out (paper, Sec. III)
+    ensemble_members: 1         # networks; 1 = the paper's single model. Beyond the paper: N > 1 trains N seeds (seed .. seed+N-1) and the controller uses their mean prediction (config/ddc_best.yaml: 3); not with refit
     progress_every_epochs: 1    # epochs; 100 small messages per training is nothing on the bus
     # Closed-loop refit (beyond the paper, issue 7 item 4), off so the paper's offline training
     # stays the default: every period_s the trainer re-reads the stream.csv of the session on

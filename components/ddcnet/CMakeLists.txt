@@ -9,6 +9,7 @@ add_library(ddcnet_core
   src/train.cpp
   src/optimizer.cpp
   src/ensemble.cpp
+  src/ensemble_io.cpp
   src/state_history.cpp
   src/offset_estimator.cpp
   src/refit.cpp

@@ -36,7 +36,7 @@ std::string seconds_text(double s) {
 }  // namespace
 
 ControlLoop::ControlLoop(const ControllerParams& params, SafetyParams safety,
-                         const std::optional<ddcnet::Model>& model, Stopwatch stopwatch,
+                         const std::optional<ddcnet::Ensemble>& model, Stopwatch stopwatch,
                          const ScheduledModeParams& scheduled)
     : params_(params),
       pid1_(params.pid1),
@@ -49,6 +49,11 @@ ControlLoop::ControlLoop(const ControllerParams& params, SafetyParams safety,
       stopwatch_(std::move(stopwatch)),
       target_(TargetProfile::constant(0.0, 0.0)),
       last_command_deg_(params.u_min_deg) {}
+
+ControlLoop::ControlLoop(const ControllerParams& params, SafetyParams safety, const ddcnet::Model& model,
+                         Stopwatch stopwatch, const ScheduledModeParams& scheduled)
+    : ControlLoop(params, safety, std::optional<ddcnet::Ensemble>(std::in_place, model), std::move(stopwatch),
+                  scheduled) {}
 
 control::Controller& ControlLoop::controller(Mode mode) {
   switch (mode) {
@@ -118,15 +123,19 @@ void ControlLoop::set_mode(Mode mode, double now_s) {
   refresh(now_s);
 }
 
-void ControlLoop::set_model(const ddcnet::Model& model) {
+void ControlLoop::set_model(const ddcnet::Ensemble& model) {
   if (ddc_) {
     ddc_->set_model(model);
   } else {
     ddc_ = std::make_unique<DdcController>(model, params_.ddc);
   }
-  push(LoopEvent::Kind::kModel, "model: horizon " + std::to_string(ddc_->horizon()) + ", dataset '" +
-                                    model.metadata().dataset_id + "'");
+  push(LoopEvent::Kind::kModel,
+       "model: horizon " + std::to_string(ddc_->horizon()) + ", dataset '" +
+           model.members().front().metadata().dataset_id + "'" +
+           (model.size() > 1 ? ", ensemble of " + std::to_string(model.size()) + " members" : std::string()));
 }
+
+void ControlLoop::set_model(const ddcnet::Model& model) { set_model(ddcnet::Ensemble(model)); }
 
 void ControlLoop::e_stop(double now_s) {
   safety_.e_stop();

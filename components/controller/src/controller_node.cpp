@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "ddc/core/runtime/convert.hpp"
+#include "ddc/ddcnet/ensemble.hpp"
 #include "ddc/ddcnet/model.hpp"
 
 namespace ddc::controller {
@@ -36,6 +37,11 @@ std::string hex64(std::uint64_t value) {
   char buffer[17];
   std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(value));
   return buffer;
+}
+
+/// " (ensemble of N members)" for N > 1, "" for a single model (the model text as before).
+std::string members_text(int members) {
+  return members > 1 ? " (ensemble of " + std::to_string(members) + " members)" : std::string();
 }
 
 /// A TrainerModel checksum as a number: hex digits, any case, optional "0x".
@@ -144,11 +150,12 @@ ControllerNode::CallbackReturn ControllerNode::on_configure(State) {
   try {
     const ControllerParams params = controller_params_from(parameters());
     ControllerNodeParams node = controller_node_params_from(parameters());
-    std::optional<ddcnet::Model> model;
+    std::optional<ddcnet::Ensemble> model;
     std::string source = "none";
     if (!node.model_file.empty()) {
-      model = ddcnet::load_model(node.model_file);  // "path: reason" when missing or corrupt
-      source = node.model_file;
+      // A single-model or an ensemble file; "path: reason" when missing or corrupt.
+      model = ddcnet::load_ensemble(node.model_file);
+      source = node.model_file + members_text(model->size());
     }
     try {
       loop_.emplace(params, node.safety, model, steady_ns, node.scheduled);
@@ -299,6 +306,7 @@ void ControllerNode::on_target(const ddc_msgs::msg::ControllerTarget& msg) {
 void ControllerNode::on_model(const ddc_msgs::msg::TrainerModel& msg) {
   if (!loop_) return;
   const std::string what = "trainer/model version " + std::to_string(msg.version());
+  int members = 1;
   try {
     const std::string_view bytes(reinterpret_cast<const char*>(msg.model().data()), msg.model().size());
     const std::uint64_t actual = ddcnet::fnv1a64(bytes);
@@ -307,13 +315,15 @@ void ControllerNode::on_model(const ddc_msgs::msg::TrainerModel& msg) {
     if (*claimed != actual) {
       throw ddcnet::ModelError("checksum " + msg.checksum() + " does not match the model bytes (" + hex64(actual) + ")");
     }
-    const ddcnet::Model model = ddcnet::deserialize_model(bytes, what);
+    const ddcnet::Ensemble model = ddcnet::deserialize_ensemble(bytes, what);  // a model or an ensemble
     loop_->set_model(model);  // between ticks: everything runs on the executor thread
+    members = model.size();
   } catch (const std::exception& e) {
     warn(what + " rejected, keeping model " + model_source_ + ": " + e.what());
     return;
   }
-  model_source_ = what + " (dataset '" + msg.dataset_id() + "', test loss " + fixed(msg.test_loss(), 4) + ")";
+  model_source_ = what + members_text(members) + " (dataset '" + msg.dataset_id() + "', test loss " +
+                  fixed(msg.test_loss(), 4) + ")";
   drain_events();
   report();
 }

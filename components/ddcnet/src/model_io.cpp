@@ -286,7 +286,10 @@ Model deserialize_model(std::string_view bytes, std::string_view source_name) {
 }
 
 void save_model(const Model& model, const std::string& path) {
-  const std::string bytes = serialize_model(model);
+  write_file_atomically(serialize_model(model), path);
+}
+
+void write_file_atomically(std::string_view bytes, const std::string& path) {
   const std::filesystem::path target(path);
   const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : ".";
   std::string temp = (dir / (target.filename().string() + ".tmp.XXXXXX")).string();

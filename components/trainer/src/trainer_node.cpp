@@ -70,6 +70,11 @@ void TrainerNode::declare_parameters() {
   declare<double>(ParameterSpec("test_fraction", "newest fraction of the windows held out as the test set")
                       .range(0.01, 0.99),
                   0.2);
+  declare<std::int64_t>(ParameterSpec("ensemble_members", "networks trained per ~/train with seeds seed .. "
+                                                         "seed + n - 1; the controller uses their mean "
+                                                         "prediction (1 = the paper's single model) [networks]")
+                            .integer_range_of(1, kMaxTrainedMembers),
+                        1);
   declare<std::int64_t>(ParameterSpec("progress_every_epochs", "trainer/progress every this many epochs [epochs]")
                             .integer_range_of(1, 1000000),
                         1);
@@ -153,7 +158,13 @@ TrainerNode::CallbackReturn TrainerNode::on_configure(State) {
     model_dir_ = model_dir;
     model_file_ = model_file;
     progress_every_ = static_cast<int>(get<std::int64_t>("progress_every_epochs"));
+    const int members = static_cast<int>(get<std::int64_t>("ensemble_members"));
     refit_ = read_refit_settings();
+    if (refit_.enabled && members > 1) {
+      throw TrainerError("refit.enabled = true with ensemble_members = " + std::to_string(members) +
+                         ": refit of an ensemble is not supported");
+    }
+    ensemble_members_ = members;
     refit_.options.training.batch_size = defaults_.batch_size;
     refit_.options.training.learning_rate = defaults_.learning_rate;
     refit_.options.training.test_fraction = defaults_.test_fraction;
@@ -180,12 +191,19 @@ TrainerNode::CallbackReturn TrainerNode::on_configure(State) {
 TrainerNode::CallbackReturn TrainerNode::on_activate(State) {
   if (!model_file_.empty()) {
     try {
-      const ddcnet::Model model = ddcnet::load_model(model_file_);
-      TrainedModel loaded{model, ddcnet::serialize_model(model), {}, model.metadata().test_loss,
-                          model.metadata().best_epoch, model.metadata().epochs};
-      loaded.checksum = checksum_hex(loaded.bytes);
-      publish_model(loaded, model.metadata().dataset_id);
-      log().info("published " + model_file_ + " as trainer/model version " + std::to_string(version_.load()));
+      ddcnet::Ensemble model = ddcnet::load_ensemble(model_file_);  // a model or an ensemble file
+      if (refit_.enabled && model.size() > 1) {
+        throw TrainerError("model_file = '" + model_file_ + "' is an ensemble of " + std::to_string(model.size()) +
+                           " members with refit.enabled = true: refit of an ensemble is not supported");
+      }
+      double loss_sum = 0;
+      for (const ddcnet::Model& member : model.members()) loss_sum += member.metadata().test_loss;
+      const std::string dataset_id = model.members().front().metadata().dataset_id;
+      const int members = model.size();
+      const TrainedModel loaded = trained_from(std::move(model), loss_sum / members);
+      publish_model(loaded, dataset_id);
+      log().info("published " + model_file_ + " (" + std::to_string(members) + " member(s)) as trainer/model version " +
+                 std::to_string(version_.load()));
     } catch (const std::exception& e) {
       log().error(std::string("activate failed: ") + e.what());
       set_transition_reason(e.what());
@@ -270,28 +288,35 @@ TrainResponse TrainerNode::on_train(const TrainRequest& request) {
   cancel_ = false;
   epoch_ = 0;
   running_dataset_ = job.dataset.path;
-  running_epochs_ = static_cast<std::uint32_t>(job.options.epochs);
+  job.members = ensemble_members_;
+  running_epochs_ = static_cast<std::uint32_t>(job.options.epochs * job.members);
   publish_progress(Progress::STATE_TRAINING, job.dataset.path, 0, running_epochs_, 0, 0, 0,
-                   "training on " + job.dataset.id);
+                   "training on " + job.dataset.id +
+                       (job.members > 1 ? " (ensemble of " + std::to_string(job.members) + ")" : std::string()));
   set_diagnostic(core::DiagnosticLevel::Ok, "training", {{"dataset", job.dataset.path}});
   log().info("training on " + job.dataset.path + " (" + std::to_string(job.dataset.rows.size()) + " rows, seed " +
-             std::to_string(job.options.seed) + ", " + std::to_string(job.options.epochs) + " epochs)");
+             std::to_string(job.options.seed) + ", " + std::to_string(job.options.epochs) + " epochs, " +
+             std::to_string(job.members) + " member(s))");
   worker_ = std::thread([this, job = std::move(job)] { run_job(job); });
   return reply(request, true, "");
 }
 
 void TrainerNode::run_job(const Job& job) {
-  const auto epochs = static_cast<std::uint32_t>(job.options.epochs);
+  // An ensemble's members train one after the other: epoch counts run over all of them
+  // (member k's epoch e is epoch k·epochs + e of members·epochs).
+  const auto epochs = static_cast<std::uint32_t>(job.options.epochs * job.members);
   const std::string& path = job.dataset.path;
   double best = std::numeric_limits<double>::infinity();
   try {
-    TrainedModel trained = run_training(job.dataset, shape_, job.options, cancel_, [&](const ddcnet::EpochReport& r) {
-      epoch_ = static_cast<std::uint32_t>(r.epoch);
-      if (r.test_loss < best) best = r.test_loss;
-      if (r.epoch % progress_every_ == 0 || r.epoch == job.options.epochs) {
-        publish_progress(Progress::STATE_TRAINING, path, epoch_, epochs, r.train_loss, r.test_loss, best, "");
-      }
-    });
+    TrainedModel trained = run_ensemble_training(
+        job.dataset, shape_, job.options, job.members, cancel_, [&](int member, const ddcnet::EpochReport& r) {
+          epoch_ = static_cast<std::uint32_t>(member * job.options.epochs + r.epoch);
+          if (r.test_loss < best) best = r.test_loss;
+          if (r.epoch % progress_every_ == 0 || r.epoch == job.options.epochs) {
+            publish_progress(Progress::STATE_TRAINING, path, epoch_, epochs, r.train_loss, r.test_loss, best,
+                             job.members > 1 ? "ensemble member " + std::to_string(member) : std::string());
+          }
+        });
     const std::uint32_t version = version_.load() + 1;
     const std::string file =
         (std::filesystem::path(model_dir_) / model_file_name(job.dataset.id, job.options.seed, version)).string();
@@ -324,7 +349,12 @@ void TrainerNode::publish_model(const TrainedModel& trained, const std::string& 
   if (model_publisher_ && model_publisher_->publish(m)) {
     version_ = m.version();
     std::lock_guard lock(model_mutex_);
-    current_model_ = trained.model;
+    // Refit works on a single model (an ensemble with refit is refused in configure/activate).
+    if (trained.model.size() == 1) {
+      current_model_ = trained.model.members().front();
+    } else {
+      current_model_.reset();
+    }
   }
 }
 
@@ -401,9 +431,9 @@ void TrainerNode::run_refit(const RefitJob& job) {
         log().info(message);
         break;
       case ddcnet::RefitOutcome::kAccepted: {
-        TrainedModel trained{*r.candidate, ddcnet::serialize_model(*r.candidate), {}, r.candidate_loss_kmh2,
-                             r.candidate_best_epoch, job.options.training.epochs};
-        trained.checksum = checksum_hex(trained.bytes);
+        TrainedModel trained = trained_from(ddcnet::Ensemble(*r.candidate), r.candidate_loss_kmh2);
+        trained.best_epoch = r.candidate_best_epoch;
+        trained.epochs_run = job.options.training.epochs;
         const std::uint32_t version = version_.load() + 1;
         const std::string file = (std::filesystem::path(model_dir_) /
                                   model_file_name(recent.id, options.training.seed, version))

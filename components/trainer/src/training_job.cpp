@@ -144,26 +144,55 @@ Dataset load_dataset(const std::string& path, const ddcnet::NetworkShape& shape,
 TrainedModel run_training(const Dataset& dataset, const ddcnet::NetworkShape& shape,
                           const ddcnet::TrainOptions& options, const std::atomic<bool>& cancel,
                           const std::function<void(const ddcnet::EpochReport&)>& progress) {
-  ddcnet::TrainResult result = [&] {
+  return run_ensemble_training(dataset, shape, options, 1, cancel, [&](int, const ddcnet::EpochReport& r) {
+    if (progress) progress(r);
+  });
+}
+
+TrainedModel run_ensemble_training(const Dataset& dataset, const ddcnet::NetworkShape& shape,
+                                   const ddcnet::TrainOptions& options, int members,
+                                   const std::atomic<bool>& cancel,
+                                   const std::function<void(int member, const ddcnet::EpochReport&)>& progress) {
+  if (members < 1 || members > kMaxTrainedMembers) {
+    throw TrainerError("ensemble_members = " + std::to_string(members) + ": must be 1 to " +
+                       std::to_string(kMaxTrainedMembers));
+  }
+  std::vector<ddcnet::TrainResult> results = [&] {
     try {
-      return ddcnet::train(dataset.rows, shape, options, [&](const ddcnet::EpochReport& r) {
-        if (progress) progress(r);
-        if (cancel.load()) throw TrainingCancelled("cancelled after epoch " + std::to_string(r.epoch));
+      return ddcnet::train_ensemble(dataset.rows, shape, options, members, [&](int member, const ddcnet::EpochReport& r) {
+        if (progress) progress(member, r);
+        if (cancel.load()) {
+          throw TrainingCancelled("cancelled after epoch " + std::to_string(r.epoch) +
+                                  (members > 1 ? " of ensemble member " + std::to_string(member) : std::string()));
+        }
       });
     } catch (const ddcnet::DdcNetError& e) {
       throw TrainerError(e.what());
     }
   }();
-  TrainedModel t{std::move(result.model), {}, {}, result.best_test_loss, result.best_epoch,
-                 static_cast<int>(result.epochs.size())};
-  t.bytes = ddcnet::serialize_model(t.model);
-  t.checksum = checksum_hex(t.bytes);
+  double loss_sum = 0;
+  int epochs_run = 0;
+  for (const ddcnet::TrainResult& r : results) {
+    loss_sum += r.best_test_loss;
+    epochs_run += static_cast<int>(r.epochs.size());
+  }
+  const int best_epoch = results.front().best_epoch;
+  TrainedModel t = trained_from(ddcnet::make_ensemble(results), loss_sum / static_cast<double>(results.size()));
+  t.best_epoch = best_epoch;
+  t.epochs_run = epochs_run;
   return t;
+}
+
+TrainedModel trained_from(ddcnet::Ensemble model, double test_loss) {
+  const ddcnet::TrainingMetadata meta = model.members().front().metadata();
+  std::string bytes = ddcnet::serialize_ensemble(model);
+  std::string checksum = checksum_hex(bytes);
+  return TrainedModel{std::move(model), std::move(bytes), std::move(checksum), test_loss, meta.best_epoch, meta.epochs};
 }
 
 void write_model_file(const TrainedModel& trained, const std::string& path) {
   try {
-    ddcnet::save_model(trained.model, path);
+    ddcnet::save_ensemble(trained.model, path);
   } catch (const ddcnet::DdcNetError& e) {
     throw TrainerError(e.what());
   }

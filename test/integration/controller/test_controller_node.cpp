@@ -20,6 +20,7 @@
 #include "ddc/core/parameter_file.hpp"
 #include "ddc/core/runtime/convert.hpp"
 #include "ddc/core/runtime/service.hpp"
+#include "ddc/ddcnet/ensemble.hpp"
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/train.hpp"
 
@@ -36,7 +37,7 @@ using Trigger_Request = ddc_srvs::srv::Trigger_Request;
 using Trigger_Response = ddc_srvs::srv::Trigger_Response;
 namespace Level = diagnostic_msgs::msg::DiagnosticStatus_Constants;
 
-// Domains 170–178 and 200–202 are this file's.
+// Domains 170–178, 200–202 and 215–216 are this file's.
 constexpr int kLifecycleDomain = 170;
 constexpr int kConfigureDomain = 171;
 constexpr int kStaleDomain = 172;
@@ -50,6 +51,9 @@ constexpr int kDeactivateDomain = 178;
 constexpr int kScheduledDomain = 200;
 constexpr int kScheduledSafetyDomain = 201;
 constexpr int kScheduledConfigureDomain = 202;
+// Ensembles (issue 7 item 5): domains 215–216.
+constexpr int kEnsembleDomain = 215;
+constexpr int kEnsembleConfigureDomain = 216;
 
 constexpr std::int64_t kStepNs = 20'000'000;  // the test's sim step: one safety period
 constexpr double kStepS = 0.02;
@@ -82,8 +86,8 @@ bool has_status(const DiagnosticArray& a, std::uint8_t level, const std::string&
   return false;
 }
 
-/// A tiny DDC-Net trained with ddcnet::train on a synthetic first-order car stream.
-ddcnet::Model train_tiny_model() {
+/// A synthetic first-order car stream for the test models.
+std::vector<ddcnet::StreamRow> tiny_stream() {
   std::vector<ddcnet::StreamRow> rows;
   double v = 0, previous_v = 0, previous_u = kContactDeg;
   for (int k = 0; k < 160; ++k) {
@@ -101,6 +105,12 @@ ddcnet::Model train_tiny_model() {
     previous_u = u;
     v += kControlPeriodS * (0.4 * std::max(0.0, u - kContactDeg) - v) / 2.0;
   }
+  return rows;
+}
+
+/// A tiny DDC-Net trained with ddcnet::train on tiny_stream().
+ddcnet::Model train_tiny_model() {
+  const std::vector<ddcnet::StreamRow> rows = tiny_stream();
   ddcnet::NetworkShape shape;
   shape.horizon = kHorizon;
   shape.hidden = {80, 50, 20};
@@ -718,6 +728,99 @@ TEST(ControllerNode, ScheduledConfigureFailsNamingABadScheduleParameter) {
   ASSERT_TRUE(rig.node->parameters().set({{"schedule.levels_kmh", std::vector<double>{0.0, 5.0}}}).successful);
   const core::TransitionResult ok = rig.node->trigger(core::Transition::Configure);
   EXPECT_TRUE(ok.succeeded()) << ok.reason;
+}
+
+// --- ensembles (beyond the paper, issue 7 item 5) --------------------------------------------
+
+/// @p members tiny DDC-Nets on tiny_stream() with seeds 21, 22, … (ddcnet::train_ensemble).
+ddcnet::Ensemble train_tiny_ensemble(int members) {
+  ddcnet::NetworkShape shape;
+  shape.horizon = kHorizon;
+  shape.hidden = {80, 50, 20};
+  ddcnet::TrainOptions options;
+  options.epochs = 3;
+  options.seed = 21;
+  options.dataset_id = "synthetic first-order car";
+  return ddcnet::make_ensemble(ddcnet::train_ensemble(tiny_stream(), shape, options, members));
+}
+
+bool model_text_is(const DiagnosticArray& a, const std::string& prefix, const std::string& contains) {
+  for (const auto& s : a.status()) {
+    if (s.name() != "controller") continue;
+    const std::string model = test::diagnostic_value(s, "model");
+    if (model.rfind(prefix, 0) == 0 && model.find(contains) != std::string::npos) return true;
+  }
+  return false;
+}
+
+TEST(ControllerNode, AnEnsembleModelFileDrivesDdcModeAndTrainerModelMaySwapInAnother) {
+  const std::string file = testing::TempDir() + "/controller_ensemble_it.ddcnet";
+  ddcnet::save_ensemble(train_tiny_ensemble(3), file);
+  Rig rig(kEnsembleDomain, {param("mode", std::string("ddc")), param("target_kmh", kTargetKmh),
+                            param("arm_on_activate", true), param("model_file", file)});
+  rig.bring_up();
+  if (testing::Test::HasFatalFailure()) return;
+  rig.run_for(0.4);  // fresh data: the fault-free, armed loop steps from here on
+  const double ddc_from = rig.now_s();
+  rig.run_for(4.0);  // ~20 control ticks
+  ASSERT_TRUE(eventually([&] { return rig.status_after(ddc_from + 3.6).size() >= 1; }));
+  const std::vector<ControllerStatus> statuses = rig.status_after(ddc_from);
+  ASSERT_GE(statuses.size(), 10u);
+  bool pressed = false;
+  for (const ControllerStatus& s : statuses) {
+    ASSERT_EQ(s.mode(), "ddc");
+    ASSERT_EQ(s.predicted_kmh().size(), static_cast<std::size_t>(kHorizon));
+    EXPECT_GE(s.command_deg(), 0.0);
+    EXPECT_LE(s.command_deg(), 50.0);
+    pressed = pressed || s.command_deg() > kUMinDeg;
+  }
+  EXPECT_TRUE(pressed) << "ddc never pressed the pedal towards " << kTargetKmh << " km/h";
+  EXPECT_TRUE(rig.command_seen(ddc_from, [](double) { return true; })) << "no joint_command in ddc mode";
+  EXPECT_TRUE(rig.diagnostics.wait_for([&](const DiagnosticArray& a) {
+    return model_text_is(a, file, "(ensemble of 3 members)");
+  }, 10s)) << "the diagnostics' model text does not name the member count";
+
+  // An ensemble on trainer/model replaces it between ticks.
+  const std::string bytes = ddcnet::serialize_ensemble(train_tiny_ensemble(2));
+  rig.publish_model(model_message(bytes, 1, ddcnet::fnv1a64(bytes)));
+  ASSERT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    return model_text_is(a, "trainer/model version 1", "(ensemble of 2 members)");
+  }, 10s)) << "the ensemble on trainer/model was not picked up";
+  const double swapped = rig.now_s();
+  rig.run_for(1.0);
+  ASSERT_TRUE(eventually([&] { return rig.status_after(swapped).size() >= 4; }));
+  for (const ControllerStatus& s : rig.status_after(swapped)) {
+    EXPECT_EQ(s.mode(), "ddc");
+    EXPECT_EQ(s.predicted_kmh().size(), static_cast<std::size_t>(kHorizon));
+  }
+  std::remove(file.c_str());
+}
+
+TEST(ControllerNode, ACorruptEnsembleFileFailsConfigureNamingTheFile) {
+  const std::string file = testing::TempDir() + "/controller_corrupt_ensemble.ddcnet";
+  std::string bytes = ddcnet::serialize_ensemble(train_tiny_ensemble(2));
+  ASSERT_EQ(bytes.substr(0, 8), "DDCNETEN");
+  Rig rig(kEnsembleConfigureDomain, {param("model_file", file)});
+  const auto reason_with = [&](const std::string& content) {
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << content;
+    const core::TransitionResult r = rig.node->trigger(core::Transition::Configure);
+    EXPECT_FALSE(r.succeeded());
+    EXPECT_EQ(rig.node->state(), core::State::Unconfigured);
+    return r.reason;
+  };
+  std::string flipped = bytes;
+  flipped[flipped.size() / 2] ^= 0x5A;
+  const std::string corrupt = reason_with(flipped);
+  EXPECT_NE(corrupt.find(file), std::string::npos) << corrupt;
+  EXPECT_NE(corrupt.find("checksum"), std::string::npos) << corrupt;
+  const std::string truncated = reason_with(bytes.substr(0, bytes.size() - 100));
+  EXPECT_NE(truncated.find(file), std::string::npos) << truncated;
+  EXPECT_NE(truncated.find("truncated"), std::string::npos) << truncated;
+  // The intact file configures: the failures above are the corruption's.
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
+  const core::TransitionResult ok = rig.node->trigger(core::Transition::Configure);
+  EXPECT_TRUE(ok.succeeded()) << ok.reason;
+  std::remove(file.c_str());
 }
 
 }  // namespace

@@ -1,9 +1,11 @@
 # dataset_recorder and trainer over loopback DDS (in-process nodes, plus the dataset_recorder
-# executable for the SIGKILL test). Domains 90–93, 150–152 and 156–159 (refit).
+# executable for the SIGKILL test). Domains 90–93, 150–153, 156–159 (refit) and
+# 210–212 (ensembles).
 add_executable(test_integration_recorder_trainer
   test_dataset_recorder_node.cpp
   test_trainer_node.cpp
   test_trainer_refit.cpp
+  test_trainer_ensemble.cpp
 )
 target_include_directories(test_integration_recorder_trainer PRIVATE
   ${DDC_SOURCE_DIR}/test/integration/adapters

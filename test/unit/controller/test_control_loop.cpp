@@ -77,7 +77,9 @@ double at(int j) { return j * kSafetyPeriodS; }
 ControlLoop make_loop(Mode mode, bool arm_on_activate = false,
                       const std::optional<ddcnet::Model>& model = std::nullopt,
                       ControlLoop::Stopwatch stopwatch = {}) {
-  ControlLoop loop(controller_params(), safety_params(arm_on_activate), model, std::move(stopwatch));
+  std::optional<ddcnet::Ensemble> ensemble;
+  if (model) ensemble.emplace(*model);
+  ControlLoop loop(controller_params(), safety_params(arm_on_activate), ensemble, std::move(stopwatch));
   loop.set_initial_mode(mode);
   loop.set_target(TargetProfile::constant(kTargetKmh, 20.0));
   loop.start(0.0);
@@ -578,6 +580,90 @@ TEST(ControlLoop, ScheduledRejectsABadScheduleNamingTheParameter) {
   } catch (const control::ControlError& e) {
     EXPECT_NE(std::string(e.what()).find("schedule.dwell"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+
+namespace {  // ensembles (beyond the paper, issue 7)
+
+ddcnet::Ensemble three_member_ensemble() {
+  return ddcnet::Ensemble(std::vector<ddcnet::Model>{make_model(31), make_model(32), make_model(33)});
+}
+
+/// Drives @p loop (armed, mode ddc, constant target) for @p ticks control ticks with a rising
+/// speed and, alongside, a DdcController over @p reference_model fed exactly what the loop's
+/// controller is fed (estimator state, target over the horizon, last command); returns the
+/// pairs of commands (loop, reference).
+std::vector<std::pair<double, double>> drive_alongside(ControlLoop& loop, const ddcnet::Ensemble& reference_model,
+                                                       int ticks) {
+  ddc::controller::DdcController reference(reference_model, controller_params().ddc);
+  control::StateEstimator estimator;
+  const std::vector<double> targets(static_cast<std::size_t>(kHorizon), kTargetKmh);
+  double last_command = kUMin;
+  std::vector<std::pair<double, double>> commands;
+  for (int k = 1; k <= ticks; ++k) {
+    const double t = at(kSafetyPerTick * k);
+    const double speed = 2.0 + 0.4 * k;
+    feed(loop, t, speed);
+    const TickResult r = loop.tick(t);
+    EXPECT_TRUE(r.stepped) << "tick " << k;
+    EXPECT_EQ(r.mode, Mode::kDdc);
+    control::ControlContext ctx;
+    ctx.time_s = t;
+    ctx.state = estimator.update(speed, kAnkleDeg, kPeriodS);
+    ctx.target_kmh = targets;
+    ctx.last_command_deg = last_command;
+    last_command = reference.step(ctx);
+    commands.emplace_back(r.command_deg, last_command);
+  }
+  return commands;
+}
+
+TEST(ControlLoop, AnEnsembleDrivesDdcModeAsDdcControllerOverTheSameEnsemble) {
+  const ddcnet::Ensemble ensemble = three_member_ensemble();
+  ControlLoop loop(controller_params(), safety_params(/*arm_on_activate=*/true), ensemble);
+  loop.set_initial_mode(Mode::kDdc);
+  loop.set_target(TargetProfile::constant(kTargetKmh, 20.0));
+  loop.start(0.0);
+  EXPECT_TRUE(loop.has_model());
+  EXPECT_EQ(loop.model_members(), 3);
+  const auto commands = drive_alongside(loop, ensemble, 12);
+  for (std::size_t k = 0; k < commands.size(); ++k) {
+    EXPECT_EQ(commands[k].first, commands[k].second) << "tick " << k + 1;  // the same computation, bit for bit
+  }
+  EXPECT_FALSE(loop.faults().has(Fault::kNoModel));
+}
+
+TEST(ControlLoop, AnEnsembleIsNotItsFirstMember) {
+  // The same drive with member 0 alone commands differently: the loop really uses all members.
+  const ddcnet::Ensemble ensemble = three_member_ensemble();
+  ControlLoop loop(controller_params(), safety_params(/*arm_on_activate=*/true), ensemble);
+  loop.set_initial_mode(Mode::kDdc);
+  loop.set_target(TargetProfile::constant(kTargetKmh, 20.0));
+  loop.start(0.0);
+  const auto commands = drive_alongside(loop, ddcnet::Ensemble(ensemble.members().front()), 12);
+  bool differs = false;
+  for (const auto& [ours, single] : commands) differs = differs || ours != single;
+  EXPECT_TRUE(differs);
+}
+
+TEST(ControlLoop, HotSwapToAnEnsembleNamesTheMemberCount) {
+  ControlLoop loop = make_loop(Mode::kPid1, /*arm_on_activate=*/true);
+  EXPECT_EQ(loop.model_members(), 0);
+  loop.set_model(make_model(3));
+  EXPECT_EQ(loop.model_members(), 1);
+  std::vector<LoopEvent> events = loop.take_events();
+  ASSERT_TRUE(has_event(events, LoopEvent::Kind::kModel, "model: horizon 5"));
+  EXPECT_FALSE(has_event(events, LoopEvent::Kind::kModel, "ensemble"));  // a single model reads as before
+
+  loop.set_model(three_member_ensemble());
+  EXPECT_EQ(loop.model_members(), 3);
+  EXPECT_TRUE(has_event(loop.take_events(), LoopEvent::Kind::kModel, "ensemble of 3 members"));
+  loop.set_mode(Mode::kDdc, at(5));
+  feed(loop, at(10), 2.0);
+  const TickResult r = loop.tick(at(10));
+  ASSERT_TRUE(r.stepped);
+  EXPECT_EQ(r.predicted_kmh.size(), static_cast<std::size_t>(kHorizon));
 }
 
 }  // namespace

@@ -135,7 +135,76 @@ TEST_F(TrainingJobTest, TrainsAndWritesAModelFileThatLoadsBackWithTheSameChecksu
   bytes << in.rdbuf();
   EXPECT_EQ(bytes.str(), t.bytes);
   EXPECT_EQ(checksum_hex(bytes.str()), t.checksum);
-  EXPECT_TRUE(ddcnet::load_model(file) == t.model);
+  ASSERT_EQ(t.model.size(), 1);
+  EXPECT_TRUE(ddcnet::load_model(file) == t.model.members().front());
+  EXPECT_EQ(t.bytes, ddcnet::serialize_model(t.model.members().front())) << "one member = the paper's model file";
+}
+
+TEST_F(TrainingJobTest, TrainsAnEnsembleWithConsecutiveSeedsAndWritesTheEnsembleFile) {
+  const Dataset d = load_dataset(write_text("a.csv", stream_text(kRows)), shape_, options_);
+  options_.seed = 7;
+  std::atomic<bool> cancel{false};
+  std::vector<int> reports(3, 0);
+  const TrainedModel t = run_ensemble_training(d, shape_, options_, 3, cancel, [&](int member, const ddcnet::EpochReport&) {
+    ASSERT_GE(member, 0);
+    ASSERT_LT(member, 3);
+    ++reports[static_cast<std::size_t>(member)];
+  });
+  EXPECT_EQ(reports, (std::vector<int>{kSmallEpochs, kSmallEpochs, kSmallEpochs}));
+  EXPECT_EQ(t.epochs_run, 3 * kSmallEpochs);
+  EXPECT_EQ(t.bytes.substr(0, 8), "DDCNETEN");
+  EXPECT_EQ(t.checksum, checksum_hex(t.bytes));
+  const ddcnet::Ensemble back = ddcnet::deserialize_ensemble(t.bytes, "bytes");
+  ASSERT_EQ(back.size(), 3);
+  double loss_sum = 0;
+  for (int k = 0; k < 3; ++k) {
+    const ddcnet::TrainingMetadata& meta = back.members()[static_cast<std::size_t>(k)].metadata();
+    EXPECT_EQ(meta.seed, 7u + static_cast<std::uint64_t>(k)) << "member " << k;
+    EXPECT_EQ(meta.dataset_id, options_.dataset_id);
+    loss_sum += meta.test_loss;
+  }
+  EXPECT_DOUBLE_EQ(t.test_loss, loss_sum / 3) << "test_loss is the members' mean";
+  // Each member is the model a single training with its seed gives.
+  ddcnet::TrainOptions second = options_;
+  second.seed = 8;
+  EXPECT_TRUE(run_training(d, shape_, second, cancel).model.members().front() == back.members()[1]);
+
+  const std::string file = path(model_file_name(d.id, options_.seed, 1));
+  write_model_file(t, file);
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  EXPECT_EQ(bytes.str(), t.bytes);
+  EXPECT_EQ(ddcnet::load_ensemble(file).size(), 3);
+}
+
+TEST_F(TrainingJobTest, AnEnsembleTrainingStopsAtTheNextEpochBoundaryWhenCancelled) {
+  const Dataset d = load_dataset(write_text("a.csv", stream_text(kRows)), shape_, options_);
+  std::atomic<bool> cancel{false};
+  int reports = 0;
+  try {
+    run_ensemble_training(d, shape_, options_, 3, cancel, [&](int member, const ddcnet::EpochReport& r) {
+      ++reports;
+      if (member == 1 && r.epoch == 2) cancel = true;
+    });
+    ADD_FAILURE() << "not cancelled";
+  } catch (const TrainingCancelled& e) {
+    EXPECT_NE(std::string(e.what()).find("ensemble member 1"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(reports, kSmallEpochs + 2);
+}
+
+TEST_F(TrainingJobTest, AnEnsembleSizeOutOfRangeIsNamed) {
+  const Dataset d = load_dataset(write_text("a.csv", stream_text(kRows)), shape_, options_);
+  std::atomic<bool> cancel{false};
+  for (const int members : {0, kMaxTrainedMembers + 1}) {
+    try {
+      run_ensemble_training(d, shape_, options_, members, cancel);
+      ADD_FAILURE() << members << " accepted";
+    } catch (const TrainerError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("ensemble_members = " + std::to_string(members), 0), 0u) << e.what();
+    }
+  }
 }
 
 TEST_F(TrainingJobTest, StopsAtTheNextEpochBoundaryWhenCancelled) {

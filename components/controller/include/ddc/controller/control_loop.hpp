@@ -33,6 +33,7 @@
 #include "ddc/controller/mode.hpp"
 #include "ddc/controller/safety.hpp"
 #include "ddc/controller/target_profile.hpp"
+#include "ddc/ddcnet/ensemble.hpp"
 #include "ddc/ddcnet/model.hpp"
 
 namespace ddc::controller {
@@ -69,13 +70,17 @@ class ControlLoop {
 
   /// @param params   every controller parameter (limits, period, gains)
   /// @param safety   the safety parameters (u_min_deg is taken from @p params)
-  /// @param model    a model for ddc mode, if one is loaded
+  /// @param model    a model for ddc mode, if one is loaded: a ddcnet::Ensemble whose mean
+  ///                  prediction the optimizer uses (one member = the paper's single model)
   /// @param scheduled mode scheduled's schedule (its Random rule is @p params .random)
   /// @throws control::ControlError for a model the DDC controller cannot drive or bad params
   ///         (a bad schedule: "schedule.<field> = value: reason").
   ControlLoop(const ControllerParams& params, SafetyParams safety,
-              const std::optional<ddcnet::Model>& model, Stopwatch stopwatch = {},
+              const std::optional<ddcnet::Ensemble>& model, Stopwatch stopwatch = {},
               const ScheduledModeParams& scheduled = {});
+  /// As above with a single model (a one-member ensemble).
+  ControlLoop(const ControllerParams& params, SafetyParams safety, const ddcnet::Model& model,
+              Stopwatch stopwatch = {}, const ScheduledModeParams& scheduled = {});
 
   /// Activation at @p now_s: disarmed (SafetySupervisor::start), the command at u_min with no
   /// ramp, every controller and the estimator reset, no measurement yet.
@@ -102,9 +107,14 @@ class ControlLoop {
 
   /// Hot swap (between ticks): the DDC controller takes @p model (keeping its warm start when
   /// the horizon is unchanged), or is created with it. @throws control::ControlError (and keeps
-  /// the old model) if the model's shape does not fit.
+  /// the old model) if the model's shape does not fit. The kModel event's text names the
+  /// horizon, member 0's dataset and, for more than one member, the member count.
+  void set_model(const ddcnet::Ensemble& model);
+  /// As set_model(Ensemble) with a single model (a one-member ensemble).
   void set_model(const ddcnet::Model& model);
   bool has_model() const { return ddc_ != nullptr; }
+  /// Members of the current model (1 = a single network), 0 without one.
+  int model_members() const { return ddc_ ? ddc_->ensemble_size() : 0; }
   /// N of the current model, 0 without one.
   int horizon() const { return ddc_ ? ddc_->horizon() : 0; }
 

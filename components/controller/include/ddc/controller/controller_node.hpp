@@ -3,13 +3,15 @@
 /// controller: the velocity controller node (DESIGN §1, §5). A thin lifecycle shell around
 /// ControlLoop (controller_core):
 /// - configure reads and checks every parameter (config/controller.yaml: the gains shared with
-///   ddc_experiment and the node-only keys), loads model_file if set, creates the endpoints;
+///   ddc_experiment and the node-only keys), loads model_file if set (a single-model or an
+///   ensemble file, ddcnet::load_ensemble), creates the endpoints;
 /// - activate starts DISARMED (unless arm_on_activate) and starts the control timer
 ///   (control_rate_hz, node clock), the safety timer (safety_rate_hz) and the 1 Hz diagnostics;
 /// - deactivate stops the timers; cleanup, shutdown and error release everything.
 ///
 /// Topics: in `vehicle/state`, `musashi/joint_state` (kSensor), `<node>/target` (kCommand),
-/// `trainer/model` (kLatched); out `musashi/joint_command` (kCommand) and `<node>/status`
+/// `trainer/model` (kLatched; a single model or an ensemble, ddcnet::deserialize_ensemble — the
+/// status/diagnostics "model" text then says "(ensemble of N members)"); out `musashi/joint_command` (kCommand) and `<node>/status`
 /// (kSensor) per control tick, plus joint commands from the safety timer while the release ramp
 /// runs. Services `<node>/e_stop` and `<node>/rearm` (Trigger). With the default node name
 /// these are `controller/target`, `controller/status`, `controller/e_stop`, `controller/rearm`.

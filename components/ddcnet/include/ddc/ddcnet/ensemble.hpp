@@ -7,6 +7,8 @@
 #include <Eigen/Core>
 #include <functional>
 #include <span>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "ddc/ddcnet/model.hpp"
@@ -44,5 +46,32 @@ std::vector<TrainResult> train_ensemble(
 
 /// The models of train_ensemble's results.
 Ensemble make_ensemble(const std::vector<TrainResult>& results);
+
+// --- the ensemble file (src/ensemble_io.cpp) ----------------------------------------------
+
+/// Most members an ensemble file may hold (a corrupted count fails cleanly).
+inline constexpr int kMaxEnsembleMembers = 64;
+
+/// The ensemble file's bytes, e.g. to send an ensemble on trainer/model.
+///
+/// Little endian: magic "DDCNETEN", u32 version (1), u32 member count (1..64), then per member
+/// u64 length + exactly serialize_model's bytes of that member, then u64 FNV-1a 64 (fnv1a64)
+/// of every byte before it. A ONE-member ensemble is written as serialize_model(member) itself
+/// (magic "DDCNETMD"), so the paper's single-model files are unchanged.
+std::string serialize_ensemble(const Ensemble& ensemble);
+
+/// Parses serialize_ensemble's bytes OR a single-model file (serialize_model, magic
+/// "DDCNETMD": a one-member ensemble). Throws ModelError "<source_name>: reason" — truncated,
+/// bad magic, unsupported version, bad member count, bad checksum, "member k: <model error>",
+/// "member shapes differ: …" — and never returns a partly read ensemble.
+Ensemble deserialize_ensemble(std::string_view bytes, std::string_view source_name);
+
+/// Writes the ensemble file atomically (temporary file in the same directory, fsync, rename
+/// over @p path, fsync of the directory), as save_model; a one-member ensemble is save_model
+/// of its member. Throws ModelError naming the path on failure.
+void save_ensemble(const Ensemble& ensemble, const std::string& path);
+
+/// Reads an ensemble file or a single-model file. Throws ModelError "path: reason".
+Ensemble load_ensemble(const std::string& path);
 
 }  // namespace ddc::ddcnet

@@ -93,6 +93,11 @@ void save_model(const Model& model, const std::string& path);
 /// corrupted (checksum), of another format version or inconsistent with its own shape.
 Model load_model(const std::string& path);
 
+/// Writes @p bytes to @p path atomically: a temporary file in the same directory, fsync,
+/// rename over @p path, fsync of the directory — a reader sees the old file or the whole new
+/// one. save_model and save_ensemble write through it. Throws ModelError naming the path.
+void write_file_atomically(std::string_view bytes, const std::string& path);
+
 /// The model file's bytes (format below), e.g. to send a model over DDS.
 ///
 /// Little endian: magic "DDCNETMD", u32 version, u64 payload size, payload, u64 FNV-1a 64 of

@@ -5,13 +5,24 @@
 ///
 /// - configure: checks the network shape and training parameters, creates model_dir (an
 ///   unwritable one fails, naming it), serves `~/train`.
-/// - activate: with model_file set, loads that model and publishes it on `trainer/model`.
+/// - activate: with model_file set, loads that model or ensemble file (ddcnet::load_ensemble)
+///   and publishes its bytes on `trainer/model`.
 /// - `~/train` (ddc_srvs Train): validates the dataset at once (a bad one is refused with
 ///   the reason), refuses while a training runs, else trains in a worker thread, publishing
 ///   `trainer/progress` every progress_every_epochs epochs and at every state change; on
 ///   success writes `<model_dir>/ddcnet_<hash>_s<seed>_v<version>.model` atomically and
 ///   publishes it on `trainer/model` (reliable, transient-local: a controller started later
 ///   still gets the newest model).
+/// - Ensembles (beyond the paper, issue 7 item 5; `ensemble_members`, default 1 = the paper):
+///   with N > 1 a ~/train trains N members with seeds seed .. seed + N - 1
+///   (ddcnet::train_ensemble, one after the other; trainer/progress counts epochs over all N:
+///   epoch k·epochs + e of N·epochs for member k's epoch e), writes the ensemble file
+///   (ddcnet::save_ensemble, same name rule) and publishes ddcnet::serialize_ensemble's bytes on
+///   `trainer/model` with checksum = FNV-1a 64 of those bytes and test_loss = the mean of the
+///   members' best test losses (standardized units). A one-member ensemble is the single-model
+///   file byte for byte. refit.enabled with ensemble_members > 1 fails configure (and an
+///   ensemble model_file with refit.enabled fails activate): refit of an ensemble is not
+///   supported.
 /// - Closed-loop refit (beyond the paper, issue 7 item 4; `refit.enabled`, default false):
 ///   every refit.period_s of node time (sim time under use_sim_time) while active and idle,
 ///   the worker re-reads the stream.csv of the session named by the latest `recorder/status`
@@ -55,6 +66,7 @@ class TrainerNode : public core::Node {
   struct Job {
     Dataset dataset;
     ddcnet::TrainOptions options;
+    int members = 1;  ///< ensemble_members
   };
 
   /// The refit.* parameters, read in configure.
@@ -92,6 +104,7 @@ class TrainerNode : public core::Node {
   std::string model_dir_;
   std::string model_file_;
   int progress_every_ = 1;
+  int ensemble_members_ = 1;
   std::shared_ptr<core::Publisher<ddc_msgs::msg::TrainerProgress>> progress_publisher_;
   std::shared_ptr<core::Publisher<ddc_msgs::msg::TrainerModel>> model_publisher_;
   std::shared_ptr<core::Service<ddc_srvs::srv::Train_Request, ddc_srvs::srv::Train_Response>> train_service_;

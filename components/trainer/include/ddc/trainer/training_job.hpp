@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// The trainer without DDS: dataset validation, one training run with a cancel flag, the
-/// model file written atomically. Shared with tools/ddc_train (dataset_id, load_dataset).
+/// The trainer without DDS: dataset validation, one training run (a model or an ensemble) with
+/// a cancel flag, the model file written atomically. Shared with tools/ddc_train (dataset_id, load_dataset).
 
 #include <atomic>
 #include <cstdint>
@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "ddc/ddcnet/ensemble.hpp"
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/stream.hpp"
 #include "ddc/ddcnet/train.hpp"
@@ -75,25 +76,48 @@ std::string checksum_hex(std::string_view bytes);
 /// ISO 8601 UTC text ("2026-12-16T05:10:00Z") of @p time_ns since the Unix epoch.
 std::string utc_text(std::int64_t time_ns);
 
-/// A finished training.
+/// A finished training: one model (the paper) or an ensemble of members trained with seeds
+/// seed, seed + 1, … on the same data (beyond the paper, issue 7; ddcnet::train_ensemble).
 struct TrainedModel {
-  ddcnet::Model model;
-  std::string bytes;     ///< ddcnet::serialize_model(model), exactly the model file's content
+  ddcnet::Ensemble model;  ///< one member = the paper's single model
+  /// ddcnet::serialize_ensemble(model), exactly the model file's content; for one member
+  /// that is ddcnet::serialize_model(member) (a plain single-model file).
+  std::string bytes;
   std::string checksum;  ///< checksum_hex(bytes)
-  double test_loss = 0;  ///< best test MSE (standardized units)
-  int best_epoch = 0;
-  int epochs_run = 0;
+  /// Best test MSE (standardized units); for an ensemble the mean of the members' best test
+  /// MSEs (each member's own, not the loss of the mean prediction).
+  double test_loss = 0;
+  int best_epoch = 0;  ///< 1-based best epoch of member 0
+  int epochs_run = 0;  ///< epochs run, summed over the members
 };
 
-/// Trains on @p dataset. After each epoch @p progress (if any) gets the report, then
+/// Trains one model on @p dataset. After each epoch @p progress (if any) gets the report, then
 /// @p cancel is checked: when set, throws TrainingCancelled (at an epoch boundary).
 /// @throws TrainerError for a training failure (diverged, bad options).
 TrainedModel run_training(const Dataset& dataset, const ddcnet::NetworkShape& shape,
                           const ddcnet::TrainOptions& options, const std::atomic<bool>& cancel,
                           const std::function<void(const ddcnet::EpochReport&)>& progress = {});
 
-/// Writes the model file atomically (ddcnet::save_model: temp file, fsync, rename): a reader
-/// sees no file or the whole file. @throws TrainerError naming the path.
+/// Trains @p members models (1..kMaxTrainedMembers) on @p dataset with seeds options.seed ..
+/// options.seed + members - 1 (ddcnet::train_ensemble; each member's metadata keeps its seed),
+/// one after the other. After each epoch of member k (0-based) @p progress gets (k, report),
+/// then @p cancel is checked as in run_training. members = 1 is run_training.
+/// @throws TrainerError for a training failure or members out of range ("ensemble_members = …").
+TrainedModel run_ensemble_training(const Dataset& dataset, const ddcnet::NetworkShape& shape,
+                                   const ddcnet::TrainOptions& options, int members,
+                                   const std::atomic<bool>& cancel,
+                                   const std::function<void(int member, const ddcnet::EpochReport&)>& progress = {});
+
+/// Most members the trainer trains (the ensemble_members parameter's range).
+inline constexpr int kMaxTrainedMembers = 10;
+
+/// A TrainedModel of a model or ensemble read back (model_file at activate, a refit candidate):
+/// bytes, checksum, test_loss (@p test_loss) and best_epoch/epochs_run from member 0's metadata.
+TrainedModel trained_from(ddcnet::Ensemble model, double test_loss);
+
+/// Writes the model file atomically (ddcnet::save_ensemble: temp file, fsync, rename; a
+/// one-member ensemble is ddcnet::save_model): a reader sees no file or the whole file; its
+/// bytes are exactly trained.bytes. @throws TrainerError naming the path.
 void write_model_file(const TrainedModel& trained, const std::string& path);
 
 /// Creates @p dir if missing and proves it writable with a probe file.
