@@ -223,6 +223,13 @@ class Rig {
     }
     return out;
   }
+  /// Stamp of the first joint command after @p after_s at u_min [s], 0 if there is none.
+  double released_at(double after_s) {
+    for (const auto& [t, u] : commands_after(after_s)) {
+      if (u == kUMinDeg) return t;
+    }
+    return 0.0;
+  }
   std::vector<ControllerStatus> status_after(double after_s) {
     std::vector<ControllerStatus> out;
     for (const ControllerStatus& s : status.samples()) {
@@ -371,13 +378,7 @@ TEST(ControllerNode, ReleasesOnStaleVehicleStateAndStaysReleasedUntilRearm) {
   rig.run_for(1.0, /*vehicle=*/false);
   const double last_s = rig.last_vehicle_s();
   ASSERT_TRUE(rig.command_seen(last_s, [](double u) { return u == kUMinDeg; })) << "never released to u_min";
-  double reached_s = 0;
-  for (const auto& [t, u] : rig.commands_after(last_s)) {
-    if (u == kUMinDeg) {
-      reached_s = t;
-      break;
-    }
-  }
+  const double reached_s = rig.released_at(last_s);
   std::cout << "[ measured ] last vehicle/state " << last_s << " s, u_min reached " << reached_s << " s (+"
             << reached_s - last_s << " s) from " << pressed << " deg\n";
   EXPECT_LE(reached_s, last_s + kStaleTimeoutS + kControlPeriodS + 1e-6);
@@ -680,13 +681,7 @@ TEST(ControllerNode, ScheduledIsReleasedOnStaleDataAndOnEStop) {
   rig.run_for(1.0, /*vehicle=*/false);
   const double last_s = rig.last_vehicle_s();
   ASSERT_TRUE(rig.command_seen(last_s, [](double u) { return u == kUMinDeg; })) << "never released to u_min";
-  double reached_s = 0;
-  for (const auto& [t, u] : rig.commands_after(last_s)) {
-    if (u == kUMinDeg) {
-      reached_s = t;
-      break;
-    }
-  }
+  const double reached_s = rig.released_at(last_s);
   EXPECT_GT(reached_s, last_s + kStaleTimeoutS) << "released before the timeout";
   EXPECT_LE(reached_s, last_s + kStaleTimeoutS + kControlPeriodS + 1e-6);
   EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {

@@ -17,7 +17,9 @@ namespace ddc::trainer {
 namespace {
 
 using namespace std::chrono_literals;
+using ddc::test::bytes_of;
 using ddc::test::Collector;
+using ddc::test::files_in;
 using ddc::test::param;
 using ddc::test::Scratch;
 namespace fs = std::filesystem;
@@ -36,19 +38,6 @@ constexpr int kRows = 300;
 constexpr std::uint32_t kEpochs = 3;
 constexpr std::uint64_t kSeed = 5;
 constexpr auto kTrainingTimeout = 60s;  // 3 × 3 epochs of a small network take well under a second unloaded
-
-std::string bytes_of(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::vector<std::string> files_in(const std::string& dir) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().string());
-  return out;
-}
 
 TEST(TrainerEnsemble, ThreeMembersAreTrainedWrittenAndPublishedAsOneEnsemble) {
   Scratch dir("trainer_it_ensemble");

@@ -18,7 +18,9 @@ namespace ddc::trainer {
 namespace {
 
 using namespace std::chrono_literals;
+using ddc::test::bytes_of;
 using ddc::test::Collector;
+using ddc::test::files_in;
 using ddc::test::eventually;
 namespace fs = std::filesystem;
 using TrainRequest = ddc_srvs::srv::Train_Request;
@@ -42,19 +44,6 @@ constexpr auto kTrainingTimeout = 60s;         // 5 epochs take well under a sec
 using ddc::test::Scratch;
 
 using ddc::test::param;
-
-std::string bytes_of(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::vector<std::string> files_in(const std::string& dir) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().string());
-  return out;
-}
 
 TrainRequest train_request(const std::string& path, std::uint32_t epochs, std::uint64_t seed = kSeed) {
   TrainRequest r;
