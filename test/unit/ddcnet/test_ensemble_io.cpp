@@ -13,20 +13,13 @@
 namespace ddc::ddcnet {
 namespace {
 
+using test::kChecksumBytes;
+using test::rewrite_checksum;
 using test::TempDir;
+using test::tiny_shape;
 
 constexpr std::size_t kCountOffset = 12;  // magic 8, version 4
 constexpr std::size_t kFirstLengthOffset = 16;
-constexpr std::size_t kChecksumBytes = 8;
-
-NetworkShape tiny_shape() {
-  NetworkShape shape;
-  shape.horizon = 3;
-  shape.state_dim = 2;
-  shape.hidden = {4, 3};
-  return shape;
-}
-
 Ensemble three_members(const NetworkShape& shape = tiny_shape()) {
   return Ensemble({test::random_model(shape, 11), test::random_model(shape, 12), test::random_model(shape, 13)});
 }
@@ -38,11 +31,6 @@ std::string load_error(std::string_view bytes) {
     return e.what();
   }
   return "no error";
-}
-
-void rewrite_checksum(std::string& bytes) {
-  const std::uint64_t sum = fnv1a64(std::string_view(bytes).substr(0, bytes.size() - kChecksumBytes));
-  std::memcpy(bytes.data() + bytes.size() - kChecksumBytes, &sum, sizeof sum);
 }
 
 Eigen::MatrixXd probe_inputs(const NetworkShape& shape) {

@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "ddc/ddcnet/model.hpp"
@@ -19,6 +21,25 @@
 namespace ddc::ddcnet::test {
 
 inline constexpr double kTickS = 0.2;  // t_interval of the stream
+
+/// The trailer of the model and ensemble files: FNV-1a 64 of every byte before it.
+inline constexpr std::size_t kChecksumBytes = 8;
+
+/// A small shape for file tests: horizon 3, 2 state values, hidden {4, 3}.
+inline NetworkShape tiny_shape() {
+  NetworkShape shape;
+  shape.horizon = 3;
+  shape.state_dim = 2;
+  shape.hidden = {4, 3};
+  return shape;
+}
+
+/// Recomputes a model or ensemble file's checksum trailer after a test edited its bytes, so
+/// the reader gets past the checksum to the check under test.
+inline void rewrite_checksum(std::string& bytes) {
+  const std::uint64_t sum = fnv1a64(std::string_view(bytes).substr(0, bytes.size() - kChecksumBytes));
+  std::memcpy(bytes.data() + bytes.size() - kChecksumBytes, &sum, sizeof sum);
+}
 
 /// A first-order lag with dead time: v_{k+1} = v_k + (dt/τ)(gain·u_{k−delay} − v_k), the
 /// measured speed adds white noise of `noise_kmh`. Commands follow a random walk with

@@ -12,19 +12,12 @@
 namespace ddc::ddcnet {
 namespace {
 
+using test::kChecksumBytes;
+using test::rewrite_checksum;
 using test::TempDir;
+using test::tiny_shape;
 
 constexpr std::size_t kHeaderBytes = 20;  // magic 8, version 4, payload size 8
-constexpr std::size_t kChecksumBytes = 8;
-
-NetworkShape tiny_shape() {
-  NetworkShape shape;
-  shape.horizon = 3;
-  shape.state_dim = 2;
-  shape.hidden = {4, 3};
-  return shape;
-}
-
 std::string load_error(std::string_view bytes) {
   try {
     deserialize_model(bytes, "model.bin");
@@ -32,12 +25,6 @@ std::string load_error(std::string_view bytes) {
     return e.what();
   }
   return "no error";
-}
-
-void rewrite_checksum(std::string& bytes) {
-  const std::uint64_t sum =
-      fnv1a64(std::string_view(bytes).substr(0, bytes.size() - kChecksumBytes));
-  std::memcpy(bytes.data() + bytes.size() - kChecksumBytes, &sum, sizeof sum);
 }
 
 TEST(ModelFile, SerializeRoundTripIsExact) {
