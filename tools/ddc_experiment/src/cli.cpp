@@ -208,29 +208,10 @@ CliOptions parse_cli(const std::vector<std::string>& args, const std::string& co
   return o;
 }
 
-ExperimentConfig load_experiment_config_with(const std::string& path,
-                                             const std::vector<std::string>& overlays) {
-  if (overlays.empty()) return load_experiment_config(path);
-  core::ParameterStore store(kExperimentNodeName);
-  std::vector<core::ParameterOverride> overrides = core::load_parameter_file(path, kExperimentNodeName);
-  for (const std::string& overlay : overlays) {
-    std::vector<core::ParameterOverride> more = core::load_parameter_file(overlay, kExperimentNodeName);
-    overrides.insert(overrides.end(), more.begin(), more.end());
-  }
-  store.set_overrides(std::move(overrides));
-  ExperimentConfig config = declare_experiment_config(store);
-  const std::vector<core::ParameterOverride> unknown = store.unused_overrides();
-  if (!unknown.empty()) {
-    throw core::ParameterError(unknown.front().source + ": " + unknown.front().parameter.name +
-                               ": unknown experiment parameter");
-  }
-  return config;
-}
-
 ExperimentSetup load_setup(const CliOptions& options) {
   plant::PlantParams plant_params = load_plant_file(options.plant_path);
   apply_overrides(plant_params, options.set);
-  ExperimentConfig config = load_experiment_config_with(options.config_path, options.overlays);
+  ExperimentConfig config = load_experiment_config(options.config_path, options.overlays);
   if (options.seed) config.seed = *options.seed;
   if (options.epochs) config.training_epochs = *options.epochs;
   return ExperimentSetup{std::move(plant_params),

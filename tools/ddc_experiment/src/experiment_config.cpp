@@ -174,9 +174,15 @@ ExperimentConfig declare_experiment_config(core::ParameterStore& store) {
   return c;
 }
 
-ExperimentConfig load_experiment_config(const std::string& path) {
+ExperimentConfig load_experiment_config(const std::string& path,
+                                        const std::vector<std::string>& overlays) {
   core::ParameterStore store(kExperimentNodeName);
-  store.set_overrides(core::load_parameter_file(path, kExperimentNodeName));
+  std::vector<core::ParameterOverride> overrides = core::load_parameter_file(path, kExperimentNodeName);
+  for (const std::string& overlay : overlays) {
+    std::vector<core::ParameterOverride> more = core::load_parameter_file(overlay, kExperimentNodeName);
+    overrides.insert(overrides.end(), more.begin(), more.end());
+  }
+  store.set_overrides(std::move(overrides));
   ExperimentConfig config = declare_experiment_config(store);
   const std::vector<core::ParameterOverride> unknown = store.unused_overrides();
   if (!unknown.empty()) {

@@ -47,7 +47,7 @@ std::string required_string(const YAML::Node& node, const std::string& key, cons
 ExperimentSetup make_setup(const std::string& plant_path, const std::string& controller_path,
                            const std::string& experiment_path, const std::string& table_path,
                            std::uint64_t seed, const std::vector<std::string>& overlays = {}) {
-  ExperimentConfig config = load_experiment_config_with(experiment_path, overlays);
+  ExperimentConfig config = load_experiment_config(experiment_path, overlays);
   config.seed = seed;
   return ExperimentSetup{load_plant_file(plant_path),
                          controller::load_controller_params(controller_path, overlays),

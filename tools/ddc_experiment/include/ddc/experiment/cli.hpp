@@ -42,11 +42,6 @@ struct CliOptions {
 /// @throws UsageError naming the bad argument.
 CliOptions parse_cli(const std::vector<std::string>& args, const std::string& config_dir);
 
-/// experiment.yaml at @p path, then the `ddc_experiment` entries of each overlay in order (a later
-/// value wins). @throws as load_experiment_config, naming the file and line of a bad entry.
-ExperimentConfig load_experiment_config_with(const std::string& path,
-                                             const std::vector<std::string>& overlays);
-
 /// The usage text.
 std::string usage();
 

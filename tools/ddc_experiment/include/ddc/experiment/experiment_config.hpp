@@ -82,9 +82,11 @@ struct ExperimentConfig {
 /// Declares every key on @p store (types, ranges, descriptions) and returns the values.
 ExperimentConfig declare_experiment_config(core::ParameterStore& store);
 
-/// Reads the `ddc_experiment` entries of a ROS 2-format parameter file.
+/// Reads the `ddc_experiment` entries of a ROS 2-format parameter file, then those of each
+/// overlay in order (a later value wins; e.g. config/ddc_best.yaml).
 /// @throws core::ParameterFileError / core::ParameterError naming the key, value and file:line
 ///         (also for unknown keys).
-ExperimentConfig load_experiment_config(const std::string& path);
+ExperimentConfig load_experiment_config(const std::string& path,
+                                        const std::vector<std::string>& overlays = {});
 
 }  // namespace ddc::experiment
