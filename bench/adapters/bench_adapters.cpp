@@ -25,6 +25,7 @@
 #include "ddc/can/checks.hpp"
 #include "ddc/can/dbc.hpp"
 #include "ddc/can/dbc_codec.hpp"
+#include "bench_loopback.hpp"
 #include "ddc/can/udp_transport.hpp"
 #include "ddc/core/runtime/names.hpp"
 #include "ddc/core/runtime/pubsub.hpp"
@@ -55,18 +56,8 @@ int next_domain() {
   return domain++;
 }
 
-std::uint16_t free_udp_port() {
-  can::UdpTransport probe({.bind_host = "127.0.0.1", .bind_port = 0, .remote_host = "", .remote_port = 0});
-  return probe.local_port();
-}
-
-core::ContextOptions loopback(int domain, const char* name) {
-  core::ContextOptions o;
-  o.domain_id = domain;
-  o.name = name;
-  o.transport = core::Transport::UdpLoopback;
-  return o;
-}
+using ddc::bench::free_udp_port;
+using ddc::bench::loopback;
 
 std::shared_ptr<vca::VehicleCanAdapterNode> start_adapter(std::shared_ptr<core::Context> context, std::uint16_t port) {
   auto param = [](std::string n, core::ParameterValue v) { return core::ParameterOverride{{std::move(n), std::move(v)}, "bench"}; };

@@ -10,3 +10,4 @@ target_compile_definitions(bench_stack PRIVATE
   DDC_VEHICLE_CAN_ADAPTER_PATH="$<TARGET_FILE:vehicle_can_adapter>"
   DDC_CONTROLLER_PATH="$<TARGET_FILE:controller>")
 add_dependencies(bench_stack vehicle_can_adapter controller)
+target_include_directories(bench_stack PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)

@@ -65,6 +65,7 @@
 #include "ddc/can/checks.hpp"
 #include "ddc/can/dbc.hpp"
 #include "ddc/can/dbc_codec.hpp"
+#include "bench_loopback.hpp"
 #include "ddc/can/udp_transport.hpp"
 #include "ddc/controller/controller_node.hpp"
 #include "ddc/core/parameter_file.hpp"
@@ -122,18 +123,8 @@ double load_average_1m() {
   return load;
 }
 
-std::uint16_t free_udp_port() {
-  can::UdpTransport probe({.bind_host = "127.0.0.1", .bind_port = 0, .remote_host = "", .remote_port = 0});
-  return probe.local_port();
-}
-
-core::ContextOptions loopback(int domain, const char* name) {
-  core::ContextOptions o;
-  o.domain_id = domain;
-  o.name = name;
-  o.transport = core::Transport::UdpLoopback;
-  return o;
-}
+using ddc::bench::free_udp_port;
+using ddc::bench::loopback;
 
 /// Median and 99th percentile of @p values (0 for none).
 struct Percentiles {
