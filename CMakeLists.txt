@@ -23,6 +23,16 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+# ccache, when installed (scripts/setup.sh installs it): rebuilds in another build directory
+# (sanitizer, fuzz, a second checkout) reuse the objects compiled once. DDC_CCACHE=OFF to skip.
+option(DDC_CCACHE "Compile through ccache when it is installed" ON)
+find_program(DDC_CCACHE_PROGRAM ccache)
+if(DDC_CCACHE AND DDC_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  # Paths relative to the source tree, so another checkout or build directory hits the cache.
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR}
+      CCACHE_NOHASHDIR=1 ${DDC_CCACHE_PROGRAM})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(DdcWarnings)
 
