@@ -1,5 +1,6 @@
 // Frame decode throughput (frames/s): the COMS wheel-speed frame with its counter and
-// checksum checks, a multi-signal frame, and DBC parsing of the largest real database.
+// checksum checks, a multi-signal frame, and DBC parsing of vw_mqb.dbc and of the largest real
+// database.
 
 #include <benchmark/benchmark.h>
 
@@ -83,6 +84,36 @@ void BM_ParseVwMqbDbc(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ParseVwMqbDbc)->Unit(benchmark::kMillisecond);
+
+// The largest file of the shared folder (FORD_CADS_64.dbc, 7289 lines, with quirks the parser
+// reads around), so the quirk handling is timed too.
+std::string largest_shared_dbc() {
+  const std::string dir = std::string(DDC_SHARED_DATA_DIR) + "/dbc";
+  std::string largest;
+  std::uintmax_t largest_size = 0;
+  if (!std::filesystem::is_directory(dir)) return largest;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() == ".dbc" && entry.file_size() > largest_size) {
+      largest_size = entry.file_size();
+      largest = entry.path().string();
+    }
+  }
+  return largest;
+}
+
+void BM_ParseLargestSharedDbc(benchmark::State& state) {
+  const std::string path = largest_shared_dbc();
+  if (path.empty()) {
+    state.SkipWithError("shared DBC data not found");
+    return;
+  }
+  state.SetLabel(std::filesystem::path(path).filename().string());
+  for (auto _ : state) {
+    const ddc::can::DbcDatabase db = ddc::can::load_dbc(path);
+    benchmark::DoNotOptimize(db.messages.data());
+  }
+}
+BENCHMARK(BM_ParseLargestSharedDbc)->Unit(benchmark::kMillisecond);
 
 void BM_CandumpParseLine(benchmark::State& state) {
   for (auto _ : state) {

@@ -1,6 +1,7 @@
 add_executable(test_can
   test_can_frame.cpp
   test_dbc_parser.cpp
+  test_dbc_quirks.cpp
   test_dbc_codec.cpp
   test_real_dbc.cpp
   test_candump.cpp

@@ -134,7 +134,7 @@ TEST_F(ConstructsDbc, DropsTheIndependentSignalMessageAndKeepsSenders) {
   EXPECT_EQ(db_->find_message("VECTOR__INDEPENDENT_SIG_MSG"), nullptr);
   EXPECT_EQ(db_->messages.size(), 5U);
   EXPECT_EQ(message("INTEL_ODD").senders, (std::vector<std::string>{"ECU_A", "GATEWAY"}));
-  EXPECT_TRUE(db_->warnings.empty()) << db_->warnings.front();
+  EXPECT_TRUE(db_->warnings.empty()) << db_->warnings.front().text;
 }
 
 TEST(DbcParser, ParsesFromAStream) {
@@ -163,8 +163,10 @@ TEST(DbcParser, WarnsAboutReferencesToMissingSignals) {
       "CM_ SG_ 1 GONE \"removed signal\";\nVAL_ 2 X 0 \"a\" ;\n",
       "t.dbc");
   ASSERT_EQ(db.warnings.size(), 2U);
-  EXPECT_EQ(db.warnings[0], "t.dbc:4: CM_: message 'M' has no signal 'GONE'; ignored");
-  EXPECT_EQ(db.warnings[1], "t.dbc:5: VAL_: no message with id 2; ignored");
+  EXPECT_EQ(db.warnings[0].text, "t.dbc:4: CM_: message 'M' has no signal 'GONE'; ignored");
+  EXPECT_EQ(db.warnings[0].kind, DbcWarningKind::kUnresolvedReference);
+  EXPECT_EQ(db.warnings[0].line, 4);
+  EXPECT_EQ(db.warnings[1].text, "t.dbc:5: VAL_: no message with id 2; ignored");
 }
 
 TEST(DbcParser, ReportsAMissingFile) {
@@ -184,14 +186,24 @@ struct MalformedCase {
 
 class MalformedDbc : public ::testing::TestWithParam<MalformedCase> {};
 
-TEST_P(MalformedDbc, IsRejectedWithFileAndLine) {
+TEST_P(MalformedDbc, IsRejectedWithFileAndLineInStrictMode) {
   const MalformedCase& c = GetParam();
+  DbcParseOptions strict;
+  strict.strict = true;
   try {
-    parse_dbc_string(c.text, "bad.dbc");
+    parse_dbc_string(c.text, "bad.dbc", strict);
     FAIL() << "accepted: " << c.text;
   } catch (const DbcError& e) {
     EXPECT_EQ(std::string(e.what()), c.message);
   }
+}
+
+TEST_P(MalformedDbc, LoadsWithTheErrorAsAWarningOtherwise) {
+  const MalformedCase& c = GetParam();
+  const DbcDatabase db = parse_dbc_string(c.text, "bad.dbc");
+  ASSERT_FALSE(db.warnings.empty());
+  // The strict error, then what was assumed or dropped.
+  EXPECT_EQ(db.warnings.front().text.rfind(std::string(c.message) + ";", 0), 0U) << db.warnings.front().text;
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -82,7 +82,7 @@ TEST(DdcCanCli, ErrorsNameFileAndLineAndExitNonZero) {
   EXPECT_EQ(bad_log.err, "ddc_can decode: " + log.path() + ":2: data 'XYZ' is not hexadecimal\n");
 
   const TempFile dbc("BU_: A\nBO_ 1 M: 8 A\n SG_ S : 0|8@3+ (1,0) [0|0] \"\" A\n", ".dbc");
-  const Result bad_dbc = run_cli({"dump", "--dbc", dbc.path()});
+  const Result bad_dbc = run_cli({"dump", "--strict", "--dbc", dbc.path()});
   EXPECT_EQ(bad_dbc.code, kExitError);
   EXPECT_EQ(bad_dbc.err,
             "ddc_can dump: " + dbc.path() + ":3: SG_ S: expected byte order 0 (Motorola) or 1 (Intel), got '3'\n");
@@ -90,6 +90,61 @@ TEST(DdcCanCli, ErrorsNameFileAndLineAndExitNonZero) {
   EXPECT_EQ(run_cli({"dump"}).code, kExitUsage);
   EXPECT_EQ(run_cli({"frob"}).code, kExitUsage);
   EXPECT_EQ(run_cli({"listen", "--dbc", kComsDbc, "--transport", "carrier-pigeon", "--port", "1"}).code, kExitUsage);
+}
+
+// One signal with a bad byte order, one message id above 0x7FF without the extended flag.
+constexpr const char* kQuirkyDbc =
+    "BU_: A\nBO_ 1 M: 8 A\n SG_ S : 0|8@3+ (1,0) [0|0] \"\" A\n SG_ T : 8|8@1+ (1,0) [0|0] \"\" A\n"
+    "BO_ 4096 E: 8 A\n SG_ U : 0|8@1+ (1,0) [0|0] \"\" A\n";
+
+TEST(DdcCanCli, DumpPrintsTheWarningsAndASummaryAndExitsZero) {
+  const TempFile dbc(kQuirkyDbc, ".dbc");
+  const Result r = run_cli({"dump", "--dbc", dbc.path()});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  EXPECT_EQ(r.err, "warning: " + dbc.path() +
+                       ":3: SG_ S: expected byte order 0 (Motorola) or 1 (Intel), got '3'; skipped line 3, signal "
+                       "dropped\n"
+                       "warning: " + dbc.path() +
+                       ":5: BO_ E: id 4096 exceeds the 11-bit range (extended ids carry bit 31, 0x80000000); read "
+                       "as extended id 0x1000 (as if written 2147487744)\n");
+  EXPECT_NE(r.out.find("E  id 0x1000 (extended)  8 bytes  from A\n"), std::string::npos) << r.out;
+  const std::string summary =
+      dbc.path() + ": 2 messages, 2 signals, 2 warnings (1 extended-id, 1 syntax; dropped 0 messages, 1 signals)\n";
+  ASSERT_GE(r.out.size(), summary.size());
+  EXPECT_EQ(r.out.substr(r.out.size() - summary.size()), summary);  // the last line
+}
+
+TEST(DdcCanCli, DumpSummarisesAFileWithoutWarnings) {
+  const Result r = run_cli({"dump", "--dbc", kComsDbc});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  const std::string last_line = r.out.substr(r.out.rfind('\n', r.out.size() - 2) + 1);
+  EXPECT_EQ(last_line.rfind(kComsDbc + ": ", 0), 0U) << last_line;
+  EXPECT_NE(last_line.find(" signals, 0 warnings\n"), std::string::npos) << last_line;
+}
+
+TEST(DdcCanCli, LintExitsNonZeroOnAnyWarningAndListsEveryOne) {
+  const TempFile quirky(kQuirkyDbc, ".dbc");
+  const Result r = run_cli({"lint", kComsDbc, quirky.path()});
+  EXPECT_EQ(r.code, kExitWarnings);
+  EXPECT_NE(r.out.find(quirky.path() + ":3: SG_ S: expected byte order"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(quirky.path() + ":5: BO_ E: id 4096 exceeds the 11-bit range"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(quirky.path() + ": 2 messages, 2 signals, 2 warnings"), std::string::npos) << r.out;
+
+  EXPECT_EQ(run_cli({"lint", kComsDbc}).code, kExitOk);
+  EXPECT_EQ(run_cli({"lint"}).code, kExitUsage);
+  const Result missing = run_cli({"lint", "/nonexistent/x.dbc"});
+  EXPECT_EQ(missing.code, kExitError);
+  EXPECT_EQ(missing.err, "ddc_can lint: /nonexistent/x.dbc: cannot open DBC file\n");
+}
+
+TEST(DdcCanCli, DecodeNotesTheWarningsOnStderr) {
+  const TempFile quirky(kQuirkyDbc, ".dbc");
+  const TempFile log("(1.000000) can0 00001000#01\n", ".log");
+  const Result r = run_cli({"decode", "--dbc", quirky.path(), log.path()});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  EXPECT_EQ(r.err, "ddc_can: 2 warnings in " + quirky.path() + " (ddc_can lint " + quirky.path() + " lists them)\n");
+  EXPECT_EQ(run_cli({"decode", "--strict", "--dbc", quirky.path(), log.path()}).code, kExitError);
 }
 
 TEST(DdcCanCli, ListenTimesOutWithExitCode) {

@@ -3,7 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -34,6 +37,105 @@ TEST_P(RealDbc, ParsesWithoutError) {
   std::size_t signals = 0;
   for (const Message& m : db.messages) signals += m.signals.size();
   EXPECT_GT(signals, 70U);
+}
+
+// Every *.dbc of the shared folder, sorted; empty if the folder is absent.
+std::vector<std::string> shared_dbc_files() {
+  std::vector<std::string> files;
+  if (!std::filesystem::is_directory(kDbcDir)) return files;
+  for (const auto& entry : std::filesystem::directory_iterator(kDbcDir)) {
+    if (entry.path().extension() == ".dbc") files.push_back(entry.path().string());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+// Counted from the text alone, not by the parser: lines whose first word is BO_ or SG_,
+// leaving out the pseudo message VECTOR__INDEPENDENT_SIG_MSG (signals on no frame) and its SG_s.
+struct LineCounts {
+  std::size_t messages = 0;
+  std::size_t signals = 0;
+};
+LineCounts count_bo_sg_lines(const std::string& path) {
+  LineCounts counts;
+  std::ifstream in(path);
+  std::string line;
+  bool independent = false;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::string first, id, name;
+    words >> first;
+    if (first == "BO_") {
+      words >> id >> name;
+      independent = name.rfind("VECTOR__INDEPENDENT_SIG_MSG", 0) == 0;
+      if (!independent) ++counts.messages;
+    } else if (first == "SG_" && !independent) {
+      ++counts.signals;
+    }
+  }
+  return counts;
+}
+
+std::size_t signal_count(const DbcDatabase& db) {
+  std::size_t n = 0;
+  for (const Message& m : db.messages) n += m.signals.size();
+  return n;
+}
+
+constexpr std::size_t kSharedDbcFiles = 51;
+
+TEST(RealDbcAll, EveryFileLoadsWithEveryBoAndSgLineReadOrReportedDropped) {
+  const std::vector<std::string> files = shared_dbc_files();
+  if (files.empty()) GTEST_SKIP() << "shared DBC data not found at " << kDbcDir << " (DDC_SHARED_DATA_DIR)";
+  EXPECT_GE(files.size(), kSharedDbcFiles);
+  for (const std::string& path : files) {
+    SCOPED_TRACE(path);
+    DbcDatabase db;
+    ASSERT_NO_THROW(db = load_dbc(path));
+    std::size_t dropped_messages = 0;
+    std::size_t dropped_signals = 0;
+    for (const DbcWarning& w : db.warnings) {
+      EXPECT_EQ(w.text.rfind(path + ":" + std::to_string(w.line) + ": ", 0), 0U) << w.text;
+      dropped_messages += w.dropped_messages;
+      dropped_signals += w.dropped_signals;
+    }
+    const LineCounts lines = count_bo_sg_lines(path);
+    EXPECT_GT(lines.messages, 0U);
+    EXPECT_EQ(db.messages.size(), lines.messages - dropped_messages);
+    EXPECT_EQ(signal_count(db), lines.signals - dropped_signals);
+  }
+}
+
+TEST(RealDbcAll, StrictModeRefusesExactlyTheFilesWithQuirksAndReadsTheOthersTheSame) {
+  const std::vector<std::string> files = shared_dbc_files();
+  if (files.empty()) GTEST_SKIP() << "shared DBC data not found at " << kDbcDir << " (DDC_SHARED_DATA_DIR)";
+  DbcParseOptions strict;
+  strict.strict = true;
+  for (const std::string& path : files) {
+    SCOPED_TRACE(path);
+    const DbcDatabase lenient = load_dbc(path);
+    const auto first_quirk = std::find_if(lenient.warnings.begin(), lenient.warnings.end(), [](const DbcWarning& w) {
+      return w.kind != DbcWarningKind::kUnresolvedReference;
+    });
+    if (first_quirk == lenient.warnings.end()) {
+      const DbcDatabase db = load_dbc(path, strict);
+      EXPECT_EQ(db.messages.size(), lenient.messages.size());
+      EXPECT_EQ(signal_count(db), signal_count(lenient));
+      EXPECT_EQ(db.warnings.size(), lenient.warnings.size());
+      continue;
+    }
+    try {
+      load_dbc(path, strict);
+      ADD_FAILURE() << "strict mode accepted a file with quirk " << first_quirk->text;
+    } catch (const DbcError& e) {
+      // The error is one of the quirks (the lexer's come before the parser's).
+      const std::string error = e.what();
+      EXPECT_TRUE(std::any_of(lenient.warnings.begin(), lenient.warnings.end(), [&](const DbcWarning& w) {
+        return w.kind != DbcWarningKind::kUnresolvedReference &&
+               error.rfind(path + ":" + std::to_string(w.line) + ": ", 0) == 0;
+      })) << error;
+    }
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Opendbc, RealDbc,

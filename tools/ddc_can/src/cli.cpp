@@ -21,7 +21,9 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: ddc_can <command> [options]\n"
-    "  dump    --dbc FILE                       list messages and signals\n"
+    "  dump    --dbc FILE [--strict]            list messages and signals, then the file's warnings\n"
+    "                                           and a summary (--strict: the first quirk is an error)\n"
+    "  lint    FILE...                          list every warning of each DBC file; exit 4 if any\n"
     "  decode  --dbc FILE [--checks YAML] LOG   decode a candump -L log, one line per frame\n"
     "  listen  --dbc FILE [--checks YAML] --transport udp|socketcan\n"
     "          [--host ADDR] [--port N] [--interface IF] [--fd] [--count N] [--timeout S] [--log FILE]\n"
@@ -30,7 +32,8 @@ constexpr const char* kUsage =
     "          [--interface IF] [--count N] [--period S] MESSAGE SIGNAL=VALUE...\n"
     "                                           encode and send a frame (counter/checksum filled)\n"
     "  replay  --transport udp|socketcan [--host ADDR] [--port N] [--interface IF] [--realtime] LOG\n"
-    "                                           send a candump -L log (paced by its timestamps with --realtime)\n";
+    "                                           send a candump -L log (paced by its timestamps with --realtime)\n"
+    "  --strict on decode, listen and send as on dump; without it they note a file's warnings on stderr\n";
 
 class UsageError : public std::runtime_error {
  public:
@@ -89,11 +92,54 @@ Arguments parse_arguments(const std::vector<std::string>& args, std::size_t firs
   return a;
 }
 
-DbcCodec make_codec(const Arguments& a) {
-  DbcDatabase db = load_dbc(a.require("dbc"));
+DbcParseOptions parse_options(const Arguments& a) {
+  DbcParseOptions o;
+  o.strict = a.flags.count("strict") != 0;
+  return o;
+}
+
+// "x.dbc: 113 messages, 1348 signals, 2 warnings (1 extended-id, 1 signal-fit; dropped 0 messages, 1 signals)"
+std::string summary(const std::string& path, const DbcDatabase& db) {
+  std::size_t signals = 0;
+  for (const Message& m : db.messages) signals += m.signals.size();
+  std::string line = path + ": " + std::to_string(db.messages.size()) + " messages, " + std::to_string(signals) +
+                     " signals, " + std::to_string(db.warnings.size()) + " warnings";
+  if (db.warnings.empty()) return line;
+  std::map<std::string_view, std::size_t> by_kind;
+  std::size_t dropped_messages = 0;
+  std::size_t dropped_signals = 0;
+  for (const DbcWarning& w : db.warnings) {
+    ++by_kind[to_string(w.kind)];
+    dropped_messages += w.dropped_messages;
+    dropped_signals += w.dropped_signals;
+  }
+  const char* separator = " (";
+  for (const auto& [kind, count] : by_kind) {
+    line += separator + std::to_string(count) + " " + std::string(kind);
+    separator = ", ";
+  }
+  if (dropped_messages + dropped_signals > 0) {
+    line += "; dropped " + std::to_string(dropped_messages) + " messages, " + std::to_string(dropped_signals) +
+            " signals";
+  }
+  return line + ")";
+}
+
+DbcCodec load_codec(const Arguments& a) {
+  DbcDatabase db = load_dbc(a.require("dbc"), parse_options(a));
   std::vector<CheckConfig> checks;
   if (const auto path = a.get("checks")) checks = load_check_config(*path);
   return DbcCodec(std::move(db), std::move(checks));
+}
+
+// The codec for a command that uses the database; its warnings noted in one line.
+DbcCodec make_codec(const Arguments& a, std::ostream& err) {
+  DbcCodec codec = load_codec(a);
+  if (const std::size_t n = codec.database().warnings.size(); n > 0) {
+    err << "ddc_can: " << n << " warnings in " << a.require("dbc") << " (ddc_can lint " << a.require("dbc")
+        << " lists them)\n";
+  }
+  return codec;
 }
 
 std::string format_number(double v) {
@@ -174,8 +220,8 @@ std::string byte_span(const Signal& s) {
   return first == last ? "byte " + std::to_string(first) : "bytes " + std::to_string(first) + "-" + std::to_string(last);
 }
 
-int dump(const Arguments& a, std::ostream& out) {
-  const DbcCodec codec = make_codec(a);
+int dump(const Arguments& a, std::ostream& out, std::ostream& err) {
+  const DbcCodec codec = load_codec(a);
   const DbcDatabase& db = codec.database();
   for (const Message& m : db.messages) {
     char id[32];
@@ -205,12 +251,33 @@ int dump(const Arguments& a, std::ostream& out) {
       out << "\n";
     }
   }
+  for (const DbcWarning& w : db.warnings) err << "warning: " << w.text << "\n";
+  out << summary(a.require("dbc"), db) << "\n";
   return kExitOk;
 }
 
-int decode(const Arguments& a, std::ostream& out) {
+// Every warning of every file (non-strict, so one quirk does not hide the next), then a
+// summary per file. Exit 4 if any file has a warning, 1 if one cannot be read at all.
+int lint(const Arguments& a, std::ostream& out, std::ostream& err) {
+  if (a.positional.empty()) throw UsageError("lint needs at least one DBC file");
+  int code = kExitOk;
+  for (const std::string& path : a.positional) {
+    try {
+      const DbcDatabase db = load_dbc(path);
+      for (const DbcWarning& w : db.warnings) out << w.text << "  [" << to_string(w.kind) << "]\n";
+      out << summary(path, db) << "\n";
+      if (!db.warnings.empty() && code == kExitOk) code = kExitWarnings;
+    } catch (const DbcError& e) {
+      err << "ddc_can lint: " << e.what() << "\n";
+      code = kExitError;
+    }
+  }
+  return code;
+}
+
+int decode(const Arguments& a, std::ostream& out, std::ostream& err) {
   if (a.positional.size() != 1) throw UsageError("decode needs exactly one LOG file");
-  DbcCodec codec = make_codec(a);
+  DbcCodec codec = make_codec(a, err);
   CandumpReader reader(a.positional[0]);
   DecodedFrame d;
   while (const auto record = reader.next()) out << describe_frame(codec, record->frame, record->interface, d) << "\n";
@@ -218,7 +285,7 @@ int decode(const Arguments& a, std::ostream& out) {
 }
 
 int listen(const Arguments& a, std::ostream& out, std::ostream& err) {
-  DbcCodec codec = make_codec(a);
+  DbcCodec codec = make_codec(a, err);
   const std::unique_ptr<CanTransport> transport = make_transport(a, true);
   const double count = a.number("count", 0);
   const double timeout_s = a.number("timeout", 0);
@@ -257,9 +324,9 @@ int listen(const Arguments& a, std::ostream& out, std::ostream& err) {
   return kExitOk;
 }
 
-int send(const Arguments& a, std::ostream& out) {
+int send(const Arguments& a, std::ostream& out, std::ostream& err) {
   if (a.positional.empty()) throw UsageError("send needs MESSAGE and SIGNAL=VALUE arguments");
-  DbcCodec codec = make_codec(a);
+  DbcCodec codec = make_codec(a, err);
   std::vector<std::string> names;
   std::vector<SignalInput> inputs;
   names.reserve(a.positional.size());
@@ -314,17 +381,18 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   const std::string& command = args[0];
   const std::set<std::string> transport_options = {"transport", "host", "port", "interface"};
   try {
-    if (command == "dump") return dump(parse_arguments(args, 1, {"dbc", "checks"}, {}), out);
-    if (command == "decode") return decode(parse_arguments(args, 1, {"dbc", "checks"}, {}), out);
+    if (command == "dump") return dump(parse_arguments(args, 1, {"dbc", "checks"}, {"strict"}), out, err);
+    if (command == "lint") return lint(parse_arguments(args, 1, {}, {}), out, err);
+    if (command == "decode") return decode(parse_arguments(args, 1, {"dbc", "checks"}, {"strict"}), out, err);
     if (command == "listen") {
       std::set<std::string> valued = transport_options;
       valued.insert({"dbc", "checks", "count", "timeout", "log"});
-      return listen(parse_arguments(args, 1, valued, {"fd"}), out, err);
+      return listen(parse_arguments(args, 1, valued, {"fd", "strict"}), out, err);
     }
     if (command == "send") {
       std::set<std::string> valued = transport_options;
       valued.insert({"dbc", "checks", "count", "period"});
-      return send(parse_arguments(args, 1, valued, {"fd"}), out);
+      return send(parse_arguments(args, 1, valued, {"fd", "strict"}), out, err);
     }
     if (command == "replay") return replay(parse_arguments(args, 1, transport_options, {"realtime", "fd"}), out);
     throw UsageError("unknown command '" + command + "'");

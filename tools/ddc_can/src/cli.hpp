@@ -12,6 +12,7 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitError = 1;    ///< bad file, bad value, transport failure
 inline constexpr int kExitUsage = 2;    ///< unknown command or option
 inline constexpr int kExitTimeout = 3;  ///< listen: --count frames not received within --timeout
+inline constexpr int kExitWarnings = 4; ///< lint: a file has warnings (quirks the parser read around)
 
 /// Runs one command; `args` excludes the program name. Never throws: errors are printed to
 /// `err` (naming the file and line where there is one) and turned into an exit code.

@@ -5,7 +5,13 @@
 /// The parser reads the sections real vehicles' databases contain (VERSION, NS_, BS_, BU_,
 /// VAL_TABLE_, BO_, SG_ incl. multiplexing, BO_TX_BU_, CM_, BA_DEF_, BA_DEF_DEF_, BA_, VAL_,
 /// SIG_VALTYPE_) and skips every other section (EV_, SIG_GROUP_, SG_MUL_VAL_, CAT_, ...)
-/// without failing. Errors name "source:line: what".
+/// without failing. Errors and warnings name "source:line: what".
+///
+/// Real databases bend the grammar. By default the parser does what opendbc's parser and
+/// cantools (non-strict) do: it keeps every well-formed message and signal and reports each
+/// quirk as a DbcWarning saying what was assumed or dropped. A quirk either has one reading,
+/// documented on DbcWarningKind, or its item is dropped; a signal is never decoded from a
+/// guessed layout. DbcParseOptions::strict turns every quirk back into a DbcError.
 
 #include <cstdint>
 #include <istream>
@@ -24,6 +30,62 @@ namespace ddc::can {
 class DbcError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+/// The classes of quirk the parser reports, and what it does with each in non-strict mode.
+enum class DbcWarningKind {
+  /// CM_/BA_/VAL_/SIG_VALTYPE_/BO_TX_BU_ names a message, signal or node that does not exist:
+  /// the statement is ignored. Reported in strict mode too (never an error).
+  kUnresolvedReference,
+  /// BO_ id above 0x7FF without bit 31 (0x80000000): no standard frame has it, so it is read
+  /// as the 29-bit extended id it fits in.
+  kExtendedIdWithoutFlag,
+  /// A message, signal or node name that starts with a digit (`BO_ 1275 2017_5`, `SG_
+  /// 0_COUNTER`, also where CM_/BA_/VAL_ refer to it) or is only digits in a message or signal
+  /// name's place (`BO_ 854 356:`): read as that name (opendbc's `\w+` does the same).
+  kNameStartsWithDigit,
+  /// A signal whose bits run past the message's length (Intel or Motorola): the signal is
+  /// dropped from its message, since any decode of it would read bytes the frame lacks.
+  kSignalDoesNotFit,
+  /// A ';'-terminated statement ends without ';' and the next line starts a new section: the
+  /// statement is read as ending there.
+  kMissingSemicolon,
+  /// A BO_ whose id exceeds 29 bits or whose length is no CAN / CAN FD payload length: the
+  /// message is dropped with every SG_ that follows it.
+  kInvalidMessage,
+  /// A SG_ with a bit length outside 1..64, a start bit outside 0..511 or factor 0, a
+  /// multiplexed signal (mN) in a message without exactly one multiplexor (M), or a
+  /// SIG_VALTYPE_ that does not fit its length or is not 0, 1 or 2: the signal is dropped.
+  kInvalidSignal,
+  /// A second BO_ with an id already used, a second SG_ of the same name in one message: the
+  /// later one is dropped (with its signals, for a message). A second BA_DEF_ of a name is
+  /// reported as kMalformedStatement and ignored.
+  kDuplicate,
+  /// Anything else that does not follow the grammar (a stray token or character, an
+  /// unterminated string, an unknown attribute type, ...): the statement is skipped up to the
+  /// next line that starts with a section keyword (when quotes do not pair up, a string that
+  /// spans lines ends before a line that starts a statement). A skipped BO_ drops its message and its
+  /// signals, a skipped SG_ its signal, a skipped SIG_VALTYPE_ the signal it names.
+  kMalformedStatement,
+};
+
+/// Short, stable name of a warning class ("extended-id", "signal-fit", ...).
+std::string_view to_string(DbcWarningKind kind);
+
+/// One quirk of the source text and what the parser did about it.
+struct DbcWarning {
+  DbcWarningKind kind = DbcWarningKind::kMalformedStatement;
+  int line = 0;                      ///< line in the source the quirk is on
+  std::string text;                  ///< "source:line: what; what was assumed or dropped"
+  std::size_t dropped_messages = 0;  ///< BO_ statements not in DbcDatabase::messages because of it
+  std::size_t dropped_signals = 0;   ///< SG_ statements not in any message's signals because of it
+};
+
+/// Parser options.
+struct DbcParseOptions {
+  /// Throw DbcError at the first quirk instead of warning (for authors checking their own
+  /// files). References to missing objects stay warnings.
+  bool strict = false;
 };
 
 /// Bit numbering of a signal. Intel (@1): start bit is the LSB, bits grow upwards through
@@ -119,9 +181,8 @@ class DbcDatabase {
   std::map<std::string, ValueDescriptions, std::less<>> value_tables;
   std::vector<AttributeDefinition> attribute_definitions;
   AttributeMap attributes;  ///< network attributes
-  /// "source:line: ..." for statements that refer to a message, signal or node that does not
-  /// exist (real databases have them); those statements are ignored.
-  std::vector<std::string> warnings;
+  /// Quirks of the source and what was assumed or dropped for each, in source order.
+  std::vector<DbcWarning> warnings;
 
   /// Rebuilds the id/name indices; call after editing `messages` by hand (the parser does).
   void build_index();
@@ -140,14 +201,15 @@ class DbcDatabase {
   std::unordered_map<std::string, std::size_t> by_name_;
 };
 
-/// Parses DBC text. `source_name` is used in error messages ("source:line: ...").
-/// Throws DbcError on malformed known sections, duplicate messages or signals, and signals
-/// that do not fit in their message. Statements naming a message, signal or node that does
-/// not exist are ignored and listed in DbcDatabase::warnings.
-DbcDatabase parse_dbc(std::istream& in, std::string_view source_name);
+/// Parses DBC text. `source_name` is used in messages ("source:line: ..."). Quirks are listed
+/// in DbcDatabase::warnings (see DbcWarningKind); with `options.strict` each quirk throws
+/// DbcError instead (malformed sections, duplicate messages or signals, signals that do not
+/// fit in their message, ...).
+DbcDatabase parse_dbc(std::istream& in, std::string_view source_name, const DbcParseOptions& options = {});
 /// Parses DBC text held in memory.
-DbcDatabase parse_dbc_string(std::string_view text, std::string_view source_name);
+DbcDatabase parse_dbc_string(std::string_view text, std::string_view source_name,
+                             const DbcParseOptions& options = {});
 /// Opens and parses a DBC file; throws DbcError naming the path if it cannot be read.
-DbcDatabase load_dbc(const std::string& path);
+DbcDatabase load_dbc(const std::string& path, const DbcParseOptions& options = {});
 
 }  // namespace ddc::can
