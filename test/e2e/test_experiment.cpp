@@ -1,12 +1,15 @@
 // End to end: ddc_experiment's protocol, outputs, determinism, errors, make-table and
-// tune-pid, through the real binary; plus the pieces of its library the CLI cannot isolate.
+// tune-pid, the sweeps (--jobs, --shard, merge), through the real binary; plus the pieces of
+// its library the CLI cannot isolate.
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -20,6 +23,7 @@
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/stream.hpp"
 #include "ddc/experiment/plant_setup.hpp"
+#include "ddc/experiment/parallel.hpp"
 #include "ddc/experiment/plots.hpp"
 #include "ddc/experiment/results.hpp"
 #include "ddc/experiment/tune_pid.hpp"
@@ -470,6 +474,246 @@ TEST(Family, BadFamilyFileNamesTheFileAndEntry) {
   EXPECT_NE(o.status, 0);
   EXPECT_NE(o.err.find(family), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("plants"), std::string::npos) << o.err;
+}
+
+// --- Sweeps: --jobs, --shard and merge (issue 18) ---
+
+/// Every regular file under @p root by relative path, except the gnuplot scripts, whose `cd`
+/// line names their own folder.
+std::map<std::string, std::string> tree_bytes(const fs::path& root) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::recursive_directory_iterator(root)) {
+    if (!entry.is_regular_file() || entry.path().extension() == ".gp") continue;
+    files[fs::relative(entry.path(), root).string()] = slurp(entry.path().string());
+  }
+  return files;
+}
+
+/// Names of the files whose bytes differ or that only one tree has.
+std::vector<std::string> tree_differences(const fs::path& a, const fs::path& b) {
+  const auto x = tree_bytes(a), y = tree_bytes(b);
+  std::vector<std::string> differ;
+  for (const auto& [name, bytes] : x) {
+    const auto it = y.find(name);
+    if (it == y.end() || it->second != bytes) differ.push_back(name);
+  }
+  for (const auto& [name, bytes] : y) {
+    if (!x.count(name)) differ.push_back(name + " (only in " + b.string() + ")");
+  }
+  return differ;
+}
+
+constexpr int kSweepGroups = 10;  // 2 tune-pid + 2 plants x 2 seeds x (1 DDC + 1 nominal PID)
+constexpr std::size_t kSweepRows = 2 * 2 * 5 * 2;  // plants x seeds x configs x targets
+
+/// A family of 2 plants x 2 seeds with one DDC configuration on a short protocol (20 s of
+/// exploration, 10 s runs, 2 epochs, a 2-point tune grid with 1 refinement round), so a whole
+/// family takes seconds.
+std::string write_sweep_family(const fs::path& dir, const std::string& name, const std::string& seeds,
+                               const std::string& extra = "") {
+  const std::string experiment = (dir / "sweep_experiment.yaml").string();
+  std::ofstream(experiment) << "ddc_experiment:\n  ros__parameters:\n    exploration:\n      duration_s: 20.0\n"
+                               "    run:\n      duration_s: 10.0\n    training:\n      epochs: 2\n"
+                               "    tune:\n      grid_points: 2\n      refine_rounds: 1\n"
+                               "      noise_realisations: 1\n      oscillation_window_s: 5.0\n";
+  const std::string family = (dir / name).string();
+  std::ofstream(family) << "plants:\n  nominal: " DDC_CONFIG_DIR "/plant.yaml\n  heavy: " DDC_CONFIG_DIR
+                           "/plants/heavy.yaml\nseeds: " << seeds << "\ntable: " DDC_CONFIG_DIR
+                           "/joint_muscle_table.yaml\ncontroller: " DDC_CONFIG_DIR "/controller.yaml\nexperiment: "
+                        << experiment << "\nddc_configs:\n  paper:\n    experiment: " << experiment
+                        << "\n    controller: " DDC_CONFIG_DIR "/controller.yaml\n" << extra;
+  return family;
+}
+
+/// The sweep family run whole with --jobs 1 ("j1") and --jobs 3 ("j3"), as shards 1/2 ("s1")
+/// and 2/2 ("s2"), and those merged ("m"): each made on first use, so a test (its own process
+/// under ctest) runs only what it reads.
+class Sweep : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new Scratch("sweep");
+    family_ = new std::string(write_sweep_family(dir(), "family.yaml", "[2, 3]"));
+    outcomes_ = new std::map<std::string, Outcome>;
+  }
+  static void TearDownTestSuite() {
+    delete outcomes_;
+    delete family_;
+    delete scratch_;
+  }
+  static const fs::path& dir() { return scratch_->path(); }
+  static const Outcome& outcome(const std::string& name) {
+    if (const auto it = outcomes_->find(name); it != outcomes_->end()) return it->second;
+    const std::string family = "family --family " + *family_ + " --out " + (dir() / name).string();
+    std::string args;
+    if (name == "j1") args = family + " --jobs 1";
+    if (name == "j3") args = family + " --jobs 3";
+    if (name == "s1") args = family + " --jobs 2 --shard 1/2";
+    if (name == "s2") args = family + " --jobs 1 --shard 2/2";
+    if (name == "m") {
+      outcome("s1");
+      outcome("s2");
+      args = "merge " + (dir() / "s1").string() + " " + (dir() / "s2").string() + " --out " + (dir() / "m").string();
+    }
+    return outcomes_->emplace(name, run(args, dir())).first->second;
+  }
+
+ private:
+  static Scratch* scratch_;
+  static std::string* family_;
+  static std::map<std::string, Outcome>* outcomes_;
+};
+Scratch* Sweep::scratch_ = nullptr;
+std::string* Sweep::family_ = nullptr;
+std::map<std::string, Outcome>* Sweep::outcomes_ = nullptr;
+
+TEST_F(Sweep, OneAndThreeJobsWriteTheSameBytes) {
+  ASSERT_EQ(outcome("j1").status, 0) << outcome("j1").err;
+  ASSERT_EQ(outcome("j3").status, 0) << outcome("j3").err;
+  EXPECT_EQ(tree_differences(dir() / "j1", dir() / "j3"), std::vector<std::string>{});
+  EXPECT_TRUE(fs::exists(dir() / "j3" / "plots" / "family_5kmh_20.csv"));
+  EXPECT_TRUE(fs::exists(dir() / "j3" / "tuned_gains_heavy.yaml"));
+  EXPECT_TRUE(fs::exists(dir() / "j3" / "heavy" / "paper_seed3" / "model.ddcnet"));
+}
+
+TEST_F(Sweep, RowsAreOrderedByPlantConfigSeedAndTarget) {
+  ASSERT_EQ(outcome("j3").status, 0) << outcome("j3").err;
+  const YAML::Node runs = YAML::LoadFile((dir() / "j3" / "results.json").string())["runs"];
+  ASSERT_EQ(runs.size(), kSweepRows);
+  const std::vector<std::string> plants = {"nominal", "heavy"};
+  const std::vector<std::string> configs = {"pid1_nominal", "pid2_nominal", "pid1_retuned", "pid2_retuned", "ddc_paper"};
+  std::size_t i = 0;
+  for (const std::string& plant : plants) {
+    for (const std::string& config : configs) {
+      for (const int seed : {2, 3}) {
+        for (const double target : kTargets) {
+          const YAML::Node r = runs[i++];
+          EXPECT_EQ(r["plant"].as<std::string>(), plant) << "row " << i;
+          EXPECT_EQ(r["config"].as<std::string>(), config) << "row " << i;
+          EXPECT_EQ(r["seed"].as<int>(), seed) << "row " << i;
+          EXPECT_EQ(r["target_kmh"].as<double>(), target) << "row " << i;
+        }
+      }
+    }
+  }
+}
+
+TEST_F(Sweep, ReportsOneProgressLinePerGroupWithRunsAndEta) {
+  const Outcome& three = outcome("j3");
+  ASSERT_EQ(three.status, 0) << three.err;
+  const std::regex line(R"(family: [^\n]+; groups (\d+)/(\d+), runs (\d+)/(\d+), [^\n]+ elapsed, ETA [^\n]+)");
+  std::set<int> groups;
+  int last_runs = 0;
+  for (auto it = std::sregex_iterator(three.err.begin(), three.err.end(), line); it != std::sregex_iterator(); ++it) {
+    groups.insert(std::stoi((*it)[1]));
+    EXPECT_EQ(std::stoi((*it)[2]), kSweepGroups);
+    EXPECT_GT(std::stoi((*it)[3]), last_runs) << it->str();
+    EXPECT_LE(std::stoi((*it)[3]), std::stoi((*it)[4])) << it->str();
+    last_runs = std::stoi((*it)[3]);
+  }
+  EXPECT_EQ(groups.size(), static_cast<std::size_t>(kSweepGroups)) << three.err;
+  EXPECT_EQ(*groups.rbegin(), kSweepGroups) << three.err;
+}
+
+TEST_F(Sweep, ShardsAreDisjointAndMergeIntoTheSameBytesAsTheWholeFamily) {
+  for (const char* name : {"j1", "s1", "s2", "m"}) ASSERT_EQ(outcome(name).status, 0) << name << outcome(name).err;
+  const YAML::Node a = YAML::LoadFile((dir() / "s1" / "shard.json").string());
+  const YAML::Node b = YAML::LoadFile((dir() / "s2" / "shard.json").string());
+  EXPECT_EQ(a["rows"].size() + b["rows"].size(), kSweepRows);
+  EXPECT_GT(a["rows"].size(), 0u);
+  EXPECT_GT(b["rows"].size(), 0u);
+  std::set<int> groups;
+  for (const auto& g : a["groups"]) groups.insert(g.as<int>());
+  for (const auto& g : b["groups"]) EXPECT_TRUE(groups.insert(g.as<int>()).second) << "group " << g << " in both";
+  EXPECT_EQ(groups.size(), static_cast<std::size_t>(kSweepGroups));
+  EXPECT_FALSE(fs::exists(dir() / "s1" / "results.json")) << "a shard is not the family";
+  EXPECT_EQ(tree_differences(dir() / "j1", dir() / "m"), std::vector<std::string>{});
+  EXPECT_EQ(slurp((dir() / "m" / "results.json").string()), slurp((dir() / "j1" / "results.json").string()));
+  EXPECT_NE(outcome("m").out.find("| heavy | pid2_retuned |"), std::string::npos) << outcome("m").out;
+}
+
+TEST_F(Sweep, MergeRefusesAShardOfADifferentFamilyFile) {
+  ASSERT_EQ(outcome("s1").status, 0) << outcome("s1").err;
+  // The same sweep but for one comment: its results would agree, its family file does not.
+  const std::string other = write_sweep_family(dir(), "other_family.yaml", "[2, 3]", "# edited\n");
+  const Outcome o2 = run("family --family " + other + " --out " + (dir() / "o2").string() + " --shard 2/2", dir());
+  ASSERT_EQ(o2.status, 0) << o2.err;
+  const Outcome m = run("merge " + (dir() / "s1").string() + " " + (dir() / "o2").string() + " --out " +
+                            (dir() / "mo").string(), dir());
+  EXPECT_NE(m.status, 0);
+  EXPECT_NE(m.err.find((dir() / "o2").string() + ": a different family file"), std::string::npos) << m.err;
+  EXPECT_NE(m.err.find("other_family.yaml"), std::string::npos) << m.err;
+  EXPECT_FALSE(fs::exists(dir() / "mo" / "results.json"));
+}
+
+TEST_F(Sweep, MergeRefusesAShardOfOtherSeeds) {
+  ASSERT_EQ(outcome("s1").status, 0) << outcome("s1").err;
+  const std::string other = write_sweep_family(dir(), "seeds_family.yaml", "[2, 4]");
+  const Outcome o2 = run("family --family " + other + " --out " + (dir() / "x2").string() + " --shard 2/2", dir());
+  ASSERT_EQ(o2.status, 0) << o2.err;
+  const Outcome m = run("merge " + (dir() / "s1").string() + " " + (dir() / "x2").string() + " --out " +
+                            (dir() / "mx").string(), dir());
+  EXPECT_NE(m.status, 0);
+  EXPECT_NE(m.err.find((dir() / "x2").string() + ": seeds"), std::string::npos) << m.err;
+  EXPECT_NE(m.err.find("differ from"), std::string::npos) << m.err;
+  EXPECT_FALSE(fs::exists(dir() / "mx" / "results.json"));
+}
+
+TEST_F(Sweep, MergeRefusesAMissingOrRepeatedShard) {
+  ASSERT_EQ(outcome("s1").status, 0) << outcome("s1").err;
+  const std::string s1 = (dir() / "s1").string();
+  const Outcome missing = run("merge " + s1 + " --out " + (dir() / "mm").string(), dir());
+  EXPECT_NE(missing.status, 0);
+  EXPECT_NE(missing.err.find("shard 2/2 missing"), std::string::npos) << missing.err;
+  const Outcome twice = run("merge " + s1 + " " + s1 + " --out " + (dir() / "mm").string(), dir());
+  EXPECT_NE(twice.status, 0);
+  EXPECT_NE(twice.err.find("shard 1/2 is already given as " + s1), std::string::npos) << twice.err;
+  const Outcome whole = run("merge " + (dir() / "j1").string() + " --out " + (dir() / "mm").string(), dir());
+  EXPECT_NE(whole.status, 0);
+  EXPECT_NE(whole.err.find("no shard.json"), std::string::npos) << whole.err;
+}
+
+TEST(TunePid, OneAndThreeJobsFindTheSameGains) {
+  const Scratch scratch("tune_jobs");
+  const fs::path& dir = scratch.path();
+  std::ofstream(dir / "experiment.yaml")
+      << "ddc_experiment:\n  ros__parameters:\n    run:\n      duration_s: 10.0\n"
+         "    tune:\n      grid_points: 2\n      refine_rounds: 2\n      noise_realisations: 1\n"
+         "      oscillation_window_s: 5.0\n";
+  const std::string common = "tune-pid --config " + (dir / "experiment.yaml").string() + " --out ";
+  const Outcome one = run(common + (dir / "j1").string() + " --jobs 1", dir);
+  ASSERT_EQ(one.status, 0) << one.err;
+  const Outcome three = run(common + (dir / "j3").string() + " --jobs 3", dir);
+  ASSERT_EQ(three.status, 0) << three.err;
+  EXPECT_EQ(slurp((dir / "j1" / "tuned_gains.yaml").string()), slurp((dir / "j3" / "tuned_gains.yaml").string()));
+  // The search's report (gain sets, rejections, runs, best gains and cost) up to the path line.
+  const auto report = [](const std::string& out) { return out.substr(0, out.find("tuned gains")); };
+  EXPECT_EQ(report(one.out), report(three.out));
+  // One progress line per grid and refinement round of each controller, with an ETA.
+  const std::regex line(R"(tune: pid[12] (grid|refinement round)[^\n]+; groups \d+/6, runs \d+/\d+, [^\n]+ETA)");
+  EXPECT_EQ(std::distance(std::sregex_iterator(three.err.begin(), three.err.end(), line), std::sregex_iterator()), 6)
+      << three.err;
+}
+
+TEST(SweepUsage, JobsAndShardAreRefusedWhereTheyDoNothing) {
+  const Scratch scratch("sweep_usage");
+  EXPECT_EQ(run("run --jobs 2", scratch.path()).status, 2);
+  EXPECT_EQ(run("tune-pid --shard 1/2", scratch.path()).status, 2);
+  EXPECT_EQ(run("family --shard 3/2", scratch.path()).status, 2);
+  EXPECT_EQ(run("family --jobs 0", scratch.path()).status, 2);
+}
+
+TEST(ParallelFor, RunsEveryIndexOnceAndRethrowsTheLowestFailure) {
+  std::vector<std::atomic<int>> calls(50);
+  exp::parallel_for(calls.size(), 3, [&](std::size_t i) { ++calls[i]; });
+  for (const auto& c : calls) EXPECT_EQ(c.load(), 1);
+  try {
+    exp::parallel_for(calls.size(), 3, [](std::size_t i) {
+      if (i == 7 || i == 30) throw std::runtime_error("task " + std::to_string(i));
+    });
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "task 7");
+  }
 }
 
 TEST(MakeTable, OutputLoadsAndMatchesTheNominalGeometry) {

@@ -8,6 +8,7 @@ add_library(experiment_core
   src/episode.cpp
   src/experiment_config.cpp
   src/family.cpp
+  src/parallel.cpp
   src/plant_setup.cpp
   src/plots.cpp
   src/protocol.cpp
@@ -18,8 +19,10 @@ target_include_directories(experiment_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_compile_features(experiment_core PUBLIC cxx_std_20)
 target_link_libraries(experiment_core
   PUBLIC controller_core control_core ddcnet_core plant_core muscle_actuator_adapter_core ddc_core
-  PRIVATE yaml-cpp ddc_warnings
+  PRIVATE yaml-cpp Threads::Threads ddc_warnings
 )
+# Recorded in family shards; merge refuses shards of another version.
+target_compile_definitions(experiment_core PRIVATE DDC_PROJECT_VERSION="${PROJECT_VERSION}")
 
 add_executable(ddc_experiment src/main.cpp)
 target_compile_definitions(ddc_experiment PRIVATE DDC_CONFIG_DIR="${DDC_CONFIG_DIR}")

@@ -8,6 +8,7 @@
 #include "ddc/core/parameter_file.hpp"
 #include "ddc/experiment/atomic_file.hpp"
 #include "ddc/experiment/family.hpp"
+#include "ddc/experiment/parallel.hpp"
 #include "ddc/experiment/plant_setup.hpp"
 #include "ddc/experiment/plots.hpp"
 #include "ddc/experiment/tune_pid.hpp"
@@ -23,6 +24,18 @@ T parse_number(const std::string& option, const std::string& text) {
     throw UsageError(option + " " + text + ": not a valid number");
   }
   return value;
+}
+
+/// "K/N" with 1 <= K <= N.
+Shard parse_shard(const std::string& text) {
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos) throw UsageError("--shard " + text + ": must be K/N (e.g. 2/4)");
+  const Shard shard{parse_number<int>("--shard", text.substr(0, slash)),
+                    parse_number<int>("--shard", text.substr(slash + 1))};
+  if (shard.count < 1 || shard.index < 1 || shard.index > shard.count) {
+    throw UsageError("--shard " + text + ": must be K/N with 1 <= K <= N");
+  }
+  return shard;
 }
 
 std::string fixed(double value, int decimals) {
@@ -66,7 +79,7 @@ int tune(const CliOptions& options, std::ostream& out, std::ostream& err) {
   const ExperimentSetup setup = load_setup(options);
   const TuneReport report = tune_pid(setup, [&err](const std::string& line) {
     err << "ddc_experiment: " << line << std::endl;
-  });
+  }, options.jobs);
   print_outcome(out, report.pid1_outcome, setup.experiment);
   print_outcome(out, report.pid2_outcome, setup.experiment);
   const double total_s = report.pid1_outcome.robot_time_s + report.pid2_outcome.robot_time_s;
@@ -80,24 +93,45 @@ int tune(const CliOptions& options, std::ostream& out, std::ostream& err) {
   return 0;
 }
 
-int family(const CliOptions& options, std::ostream& out, std::ostream& err) {
-  const FamilySpec spec = load_family_spec(options.family_path);
-  const auto start = std::chrono::steady_clock::now();
-  const FamilyResult result = run_family(spec, options.out, [&err](const std::string& line) {
-    err << "ddc_experiment: " << line << std::endl;
-  });
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const ExperimentConfig protocol = load_experiment_config(spec.experiment_path);
-  out << family_table(result, protocol.targets_kmh);
+/// The table, the results line and the plots of a whole family (run or merged).
+void report_family(const CliOptions& options, const FamilyResult& result, const std::vector<double>& targets_kmh,
+                   double never_s, const std::string& how, std::ostream& out) {
+  out << family_table(result, targets_kmh);
   out << "results: " << options.out << "/results.json, " << options.out << "/family_table.md ("
-      << result.rows.size() << " runs, " << fixed(wall_s, 1) << " s wall time)\n";
+      << result.rows.size() << " runs, " << how << ")\n";
   if (options.plots) {
-    if (write_family_plots(result, protocol.targets_kmh, protocol.run_duration_s, options.out)) {
+    if (write_family_plots(result, targets_kmh, never_s, options.out)) {
       out << "plots: " << options.out << "/plots/family.png\n";
     } else {
       out << "plots: gnuplot not found; script left in " << options.out << "/plots/family.gp\n";
     }
   }
+}
+
+int family(const CliOptions& options, std::ostream& out, std::ostream& err) {
+  const FamilySpec spec = load_family_spec(options.family_path);
+  const auto start = std::chrono::steady_clock::now();
+  const FamilyResult result = run_family(spec, options.out, {options.jobs, options.shard},
+                                         [&err](const std::string& line) {
+                                           err << "ddc_experiment: " << line << std::endl;
+                                         });
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string how = fixed(wall_s, 1) + " s wall time, --jobs " + std::to_string(options.jobs);
+  if (options.shard) {
+    out << "shard " << options.shard->index << "/" << options.shard->count << ": " << result.rows.size()
+        << " rows of " << options.family_path << " -> " << options.out << "/shard.json (" << how
+        << "); combine all " << options.shard->count << " with: ddc_experiment merge DIR... --out DIR\n";
+    return 0;
+  }
+  const ExperimentConfig protocol = load_experiment_config(spec.experiment_path);
+  report_family(options, result, protocol.targets_kmh, protocol.run_duration_s, how, out);
+  return 0;
+}
+
+int merge(const CliOptions& options, std::ostream& out) {
+  const MergedFamily merged = merge_family(options.inputs, options.out);
+  report_family(options, merged.result, merged.targets_kmh, merged.never_s,
+                "merged from " + std::to_string(options.inputs.size()) + " shards", out);
   return 0;
 }
 
@@ -128,10 +162,12 @@ int run(const CliOptions& options, std::ostream& out, std::ostream& err) {
 
 std::string usage() {
   return "usage: ddc_experiment [run|make-table|tune-pid|family] [options]\n"
+         "       ddc_experiment merge DIR... [--out DIR] [--no-plots]\n"
          "  run         exploration -> training -> PID1/PID2/DDC at every target (default)\n"
          "  make-table  write the joint-to-muscle table from the plant's nominal geometry\n"
          "  tune-pid    grid + coordinate search of PID1 and PID2 gains on the plant\n"
          "  family      every plant x seed x configuration of a family file (--family)\n"
+         "  merge       combine the folders of family --shard 1/N .. N/N into the whole family\n"
          "options:\n"
          "  --plant FILE       plant file, plain or variant (base: + set:)\n"
          "  --set KEY=VALUE    plant override, repeatable (e.g. --set coms.delay=0.6)\n"
@@ -144,6 +180,8 @@ std::string usage() {
          "  --family FILE      family file (family; config/family.yaml)\n"
          "  --overlay FILE     parameter file over --config and --controller, repeatable\n"
          "                     (e.g. config/ddc_best.yaml: the best DDC configuration)\n"
+         "  --jobs N           family, tune-pid: worker threads (default: the number of cores)\n"
+         "  --shard K/N        family: only the K-th of N disjoint slices (merge them afterwards)\n"
          "  --no-plots         skip gnuplot\n";
 }
 
@@ -160,8 +198,10 @@ CliOptions parse_cli(const std::vector<std::string>& args, const std::string& co
       o.mode = Mode::kTunePid;
     } else if (mode == "family") {
       o.mode = Mode::kFamily;
+    } else if (mode == "merge") {
+      o.mode = Mode::kMerge;
     } else {
-      throw UsageError("unknown mode '" + mode + "' (run, make-table, tune-pid, family)");
+      throw UsageError("unknown mode '" + mode + "' (run, make-table, tune-pid, family, merge)");
     }
   }
   const std::string dir = config_dir.empty() ? std::string("config") : config_dir;
@@ -171,9 +211,16 @@ CliOptions parse_cli(const std::vector<std::string>& args, const std::string& co
   o.table_path = dir + "/joint_muscle_table.yaml";
   o.family_path = dir + "/family.yaml";
   o.out = o.mode == Mode::kMakeTable ? o.table_path : std::string("experiment_out");
+  o.jobs = default_jobs();
+  bool jobs_given = false;
 
   for (; i < args.size(); ++i) {
     const std::string& option = args[i];
+    if (!option.starts_with("--")) {
+      if (o.mode != Mode::kMerge) throw UsageError("unexpected argument '" + option + "'");
+      o.inputs.push_back(option);
+      continue;
+    }
     if (option == "--no-plots") {
       o.plots = false;
       continue;
@@ -201,10 +248,23 @@ CliOptions parse_cli(const std::vector<std::string>& args, const std::string& co
       o.family_path = value;
     } else if (option == "--overlay") {
       o.overlays.push_back(value);
+    } else if (option == "--jobs") {
+      o.jobs = parse_number<int>(option, value);
+      if (o.jobs < 1) throw UsageError("--jobs " + value + ": must be >= 1");
+      jobs_given = true;
+    } else if (option == "--shard") {
+      o.shard = parse_shard(value);
     } else {
       throw UsageError("unknown option '" + option + "'");
     }
   }
+  if (jobs_given && o.mode != Mode::kFamily && o.mode != Mode::kTunePid) {
+    throw UsageError("--jobs: only for family and tune-pid");
+  }
+  if (o.shard && o.mode != Mode::kFamily) {
+    throw UsageError("--shard: only for family (tune-pid's search is sequential; run it whole with --jobs)");
+  }
+  if (o.mode == Mode::kMerge && o.inputs.empty()) throw UsageError("merge: give the shard folders (merge DIR...)");
   return o;
 }
 
@@ -227,6 +287,8 @@ int run_cli(const CliOptions& options, std::ostream& out, std::ostream& err) {
       return tune(options, out, err);
     case Mode::kFamily:
       return family(options, out, err);
+    case Mode::kMerge:
+      return merge(options, out);
     case Mode::kRun:
       break;
   }

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
+
 #include "ddc/experiment/cli.hpp"
 
 int main(int argc, char** argv) {
@@ -19,7 +21,10 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     const int status = ddc::experiment::run_cli(options, std::cout, std::cerr);
     const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - start;
-    std::cerr << "ddc_experiment: done in " << wall.count() << " s wall time\n";
+    rusage usage{};
+    ::getrusage(RUSAGE_SELF, &usage);  // ru_maxrss: KiB on Linux
+    std::cerr << "ddc_experiment: done in " << wall.count() << " s wall time, peak RSS "
+              << usage.ru_maxrss / 1024.0 << " MiB\n";
     return status;
   } catch (const UsageError& e) {
     std::cerr << "ddc_experiment: " << e.what() << "\n" << ddc::experiment::usage();

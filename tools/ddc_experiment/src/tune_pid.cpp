@@ -1,6 +1,7 @@
 #include "ddc/experiment/tune_pid.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -8,6 +9,7 @@
 #include <map>
 
 #include "ddc/control/metrics.hpp"
+#include "ddc/experiment/parallel.hpp"
 #include "ddc/plant/plant.hpp"
 
 namespace ddc::experiment {
@@ -78,21 +80,62 @@ Evaluation evaluate(const ExperimentSetup& setup, control::Controller& controlle
   return e;
 }
 
+/// Gain sets a search evaluates at most: the full grid plus, per refinement round, up to
+/// two tries per axis.
+std::size_t planned_candidates(const std::vector<GainAxis>& axes, const ExperimentConfig& config) {
+  std::size_t grid = 1;
+  for (const GainAxis& axis : axes) grid *= grid_values(axis, config.tune_grid_points).size();
+  return grid + static_cast<std::size_t>(config.tune_refine_rounds) * axes.size() * 2;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+/// The progress groups of one controller's search: the grid, then each refinement round.
+void plan_search(std::vector<SweepProgress::Planned>& plan, const std::string& controller,
+                 const std::vector<GainAxis>& axes, const ExperimentConfig& config);
+
+std::size_t runs_per_candidate(const ExperimentConfig& config) {
+  return config.targets_kmh.size() * static_cast<std::size_t>(config.tune_noise_realisations);
+}
+
+void plan_search(std::vector<SweepProgress::Planned>& plan, const std::string& controller,
+                 const std::vector<GainAxis>& axes, const ExperimentConfig& config) {
+  const std::size_t grid = planned_candidates(axes, config) -
+                             static_cast<std::size_t>(config.tune_refine_rounds) * axes.size() * 2;
+  plan.push_back({controller + " grid", grid * runs_per_candidate(config)});
+  for (int round = 0; round < config.tune_refine_rounds; ++round) {
+    plan.push_back({controller + " round", axes.size() * 2 * runs_per_candidate(config)});
+  }
+}
+
 /// The search both controllers get: the full grid, then coordinate refinement around the
-/// best grid point with the log step halved each round. Every gain set is evaluated once (cached).
+/// best grid point with the log step halved each round. Every gain set is evaluated once
+/// (cached). The gain sets of one batch (the grid; one axis's tries) are independent and run
+/// on @p jobs threads, then are considered in batch order, so the result is the same for
+/// every @p jobs.
 TuneOutcome search(const std::string& controller, const std::vector<GainAxis>& axes,
-                   const ExperimentConfig& config, const Evaluator& evaluator,
-                   const Progress& progress) {
+                   const ExperimentConfig& config, const Evaluator& evaluator, int jobs,
+                   SweepProgress& progress, std::size_t& group) {
   TuneOutcome outcome;
   outcome.controller = controller;
   outcome.axes = axes;
   std::map<std::vector<double>, Evaluation> seen;
   bool have_best = false;
-  const auto consider = [&](const std::vector<double>& gains) {
-    if (!seen.contains(gains)) {
-      const auto it = seen.emplace(gains, evaluator(gains)).first;
+  const auto consider_batch = [&](const std::vector<std::vector<double>>& batch) {
+    std::vector<std::vector<double>> fresh;
+    for (const std::vector<double>& gains : batch) {
+      if (!seen.contains(gains) && std::find(fresh.begin(), fresh.end(), gains) == fresh.end()) {
+        fresh.push_back(gains);
+      }
+    }
+    std::vector<Evaluation> evaluations(fresh.size());
+    parallel_for(fresh.size(), jobs, [&](std::size_t i) { evaluations[i] = evaluator(fresh[i]); });
+    for (std::size_t i = 0; i < fresh.size(); ++i) {
+      const auto it = seen.emplace(fresh[i], std::move(evaluations[i])).first;
       ++outcome.candidates;
-      outcome.runs += static_cast<int>(config.targets_kmh.size()) * config.tune_noise_realisations;
+      outcome.runs += static_cast<int>(runs_per_candidate(config));
       if (it->second.oscillating) ++outcome.rejected_oscillating;
       // Strictly better only: ties keep the earlier (grid-order) candidate, deterministically.
       if (!have_best || it->second.cost < outcome.best.cost) {
@@ -100,16 +143,18 @@ TuneOutcome search(const std::string& controller, const std::vector<GainAxis>& a
         have_best = true;
       }
     }
+    return fresh.size() * runs_per_candidate(config);
   };
 
   // 1. Grid: every combination, odometer order.
   std::vector<std::vector<double>> grids;
   for (const GainAxis& axis : axes) grids.push_back(grid_values(axis, config.tune_grid_points));
+  std::vector<std::vector<double>> grid;
   std::vector<std::size_t> index(axes.size(), 0);
   for (bool more = true; more;) {
     std::vector<double> gains(axes.size());
     for (std::size_t i = 0; i < axes.size(); ++i) gains[i] = grids[i][index[i]];
-    consider(gains);
+    grid.push_back(std::move(gains));
     more = false;
     for (std::size_t i = axes.size(); i-- > 0;) {
       if (++index[i] < grids[i].size()) {
@@ -119,11 +164,12 @@ TuneOutcome search(const std::string& controller, const std::vector<GainAxis>& a
       index[i] = 0;
     }
   }
-  if (progress) {
-    progress("tune " + controller + ": grid of " + std::to_string(outcome.candidates) +
-             " gain sets, best cost " + fixed(outcome.best.cost, 2) + " s at " +
-             describe_gains(axes, outcome.best.gains));
-  }
+  const auto grid_start = std::chrono::steady_clock::now();
+  const std::size_t grid_runs = consider_batch(grid);
+  progress.finished(group++, controller + " grid of " + std::to_string(outcome.candidates) +
+                        " gain sets, best cost " + fixed(outcome.best.cost, 2) + " s at " +
+                        describe_gains(axes, outcome.best.gains),
+                    grid_runs, seconds_since(grid_start));
 
   // 2. Coordinate search: per axis, try one log step up and down from the best.
   std::vector<double> log_steps;  // grid spacing of each axis, halved every round
@@ -131,6 +177,8 @@ TuneOutcome search(const std::string& controller, const std::vector<GainAxis>& a
     log_steps.push_back(std::log(axis.max / axis.min) / (config.tune_grid_points - 1));
   }
   for (int round = 0; round < config.tune_refine_rounds; ++round) {
+    const auto round_start = std::chrono::steady_clock::now();
+    std::size_t round_runs = 0;
     for (std::size_t i = 0; i < axes.size(); ++i) {
       const GainAxis& axis = axes[i];
       log_steps[i] /= 2.0;
@@ -144,18 +192,19 @@ TuneOutcome search(const std::string& controller, const std::vector<GainAxis>& a
         const double down = g * std::exp(-log_steps[i]);
         tries.push_back(down >= axis.min ? down : (axis.include_zero ? 0.0 : axis.min));
       }
+      std::vector<std::vector<double>> batch;
       for (double value : tries) {
-        std::vector<double> gains = centre;
-        gains[i] = value;
-        consider(gains);
+        batch.push_back(centre);
+        batch.back()[i] = value;
       }
+      round_runs += consider_batch(batch);
     }
-    if (progress) {
-      progress("tune " + controller + ": refinement round " + std::to_string(round + 1) + "/" +
-               std::to_string(config.tune_refine_rounds) + ", " +
-               std::to_string(outcome.candidates) + " gain sets, best cost " +
-               fixed(outcome.best.cost, 2) + " s at " + describe_gains(axes, outcome.best.gains));
-    }
+    progress.finished(group++, controller + " refinement round " + std::to_string(round + 1) + "/" +
+                          std::to_string(config.tune_refine_rounds) + ", " +
+                          std::to_string(outcome.candidates) + " gain sets, best cost " +
+                          fixed(outcome.best.cost, 2) + " s at " +
+                          describe_gains(axes, outcome.best.gains),
+                      round_runs, seconds_since(round_start));
   }
   outcome.robot_time_s = outcome.runs * config.run_duration_s;
   return outcome;
@@ -211,24 +260,35 @@ std::vector<GainAxis> pid2_axes() {
           {"pid2.t_delay_s", 0.3, 10.0, false}};  // s
 }
 
-TuneReport tune_pid(const ExperimentSetup& setup, const Progress& progress) {
+TuneReport tune_pid(const ExperimentSetup& setup, const Progress& progress, int jobs) {
   TuneReport report;
   const ExperimentConfig& config = setup.experiment;
+  std::vector<SweepProgress::Planned> plan;
+  plan_search(plan, "pid1", pid1_axes(), config);
+  plan_search(plan, "pid2", pid2_axes(), config);
+  SweepProgress meter("tune", std::move(plan), jobs, progress);
+  std::size_t group = 0;
 
+  // Each evaluation builds its own controller and plants; setup is only read.
   const Evaluator pid1_eval = [&](const std::vector<double>& gains) {
     control::Pid1 pid(with_gains(setup.controller.pid1, gains));
     return evaluate(setup, pid, gains);
   };
-  report.pid1_outcome = search("pid1", pid1_axes(), config, pid1_eval, progress);
+  report.pid1_outcome = search("pid1", pid1_axes(), config, pid1_eval, jobs, meter, group);
   report.pid1 = with_gains(setup.controller.pid1, report.pid1_outcome.best.gains);
 
   const Evaluator pid2_eval = [&](const std::vector<double>& gains) {
     control::Pid2 pid(with_gains(setup.controller.pid2, gains));
     return evaluate(setup, pid, gains);
   };
-  report.pid2_outcome = search("pid2", pid2_axes(), config, pid2_eval, progress);
+  report.pid2_outcome = search("pid2", pid2_axes(), config, pid2_eval, jobs, meter, group);
   report.pid2 = with_gains(setup.controller.pid2, report.pid2_outcome.best.gains);
   return report;
+}
+
+std::size_t planned_tune_runs(const ExperimentConfig& config) {
+  return (planned_candidates(pid1_axes(), config) + planned_candidates(pid2_axes(), config)) *
+         runs_per_candidate(config);
 }
 
 std::string tuned_gains_yaml(const TuneReport& report) {

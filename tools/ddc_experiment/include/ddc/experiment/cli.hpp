@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "ddc/experiment/family.hpp"
 #include "ddc/experiment/protocol.hpp"
 
 namespace ddc::experiment {
@@ -18,7 +19,7 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class Mode { kRun, kMakeTable, kTunePid, kFamily };
+enum class Mode { kRun, kMakeTable, kTunePid, kFamily, kMerge };
 
 struct CliOptions {
   Mode mode = Mode::kRun;
@@ -35,10 +36,15 @@ struct CliOptions {
   /// --overlay FILE, repeatable: a parameter file whose `ddc_experiment` and `controller`
   /// entries replace those of --config and --controller (e.g. config/ddc_best.yaml).
   std::vector<std::string> overlays;
+  /// --jobs N (family, tune-pid): worker threads; default default_jobs() (the cores).
+  int jobs = 1;
+  std::optional<Shard> shard;       ///< --shard K/N (family): only the K-th of N slices
+  std::vector<std::string> inputs;  ///< merge: the shard folders
 };
 
 /// Parses argv (argv[0] skipped). Paths default to files in @p config_dir; --out defaults to
-/// "experiment_out" (run, tune-pid) or config_dir/joint_muscle_table.yaml (make-table).
+/// "experiment_out" (run, tune-pid, family, merge) or config_dir/joint_muscle_table.yaml
+/// (make-table); --jobs to default_jobs().
 /// @throws UsageError naming the bad argument.
 CliOptions parse_cli(const std::vector<std::string>& args, const std::string& config_dir);
 

@@ -12,7 +12,9 @@
 /// Each seed is a whole run_experiment() (its own exploration, training and plant noise), so
 /// the seeds measure how reliably a method acquires a controller, not only noise.
 
+#include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -38,10 +40,15 @@ struct FamilySpec {
   std::string table_path;       ///< joint-to-muscle table
   std::string controller_path;  ///< controller.yaml: the nominal PID gains
   std::string experiment_path;  ///< experiment.yaml: protocol of the PID runs and of tune-pid
+  std::string source_path;      ///< the family file itself
+  /// FNV-1a 64 of the family file's bytes, and of the bytes of every file it names (plants,
+  /// table, controller, protocols, overlays): what merge compares between shards.
+  std::uint64_t family_hash = 0;
+  std::uint64_t inputs_hash = 0;
 };
 
 /// Reads a family file; relative paths are relative to its directory.
-/// @throws std::runtime_error naming the file and the bad entry.
+/// @throws std::runtime_error naming the file and the bad entry (also a repeated seed).
 FamilySpec load_family_spec(const std::string& path);
 
 /// One run of the family: a plant, a configuration, a seed, a target.
@@ -66,11 +73,61 @@ struct FamilyResult {
   std::vector<FamilyTuning> tunings;
 };
 
-/// Runs the family; writes results.json (rows with plant, config, seed), results.csv,
-/// family_table.md (median and worst over the seeds) and tuned_gains_<plant>.yaml into
-/// @p out_dir. @throws on any failure.
+/// The K-th (1-based) of N disjoint slices of a family (--shard K/N).
+struct Shard {
+  int index = 1;
+  int count = 1;
+};
+
+/// How run_family spreads the work.
+struct FamilyOptions {
+  int jobs = 1;                ///< worker threads (--jobs)
+  std::optional<Shard> shard;  ///< only this slice (--shard); nullopt = the whole family
+};
+
+/// The family's work in run groups, in the order they are started and sliced: tune-pid of
+/// each plant (with its retuned PID runs for every seed), then every DDC run_experiment (plant,
+/// configuration, seed), then the nominal PID runs of each (plant, seed). Shard K/N takes the
+/// groups whose index i has i mod N = K − 1.
+std::size_t family_group_count(const FamilySpec& spec);
+
+/// Row configurations in table order: pid1_nominal, pid2_nominal, pid1_retuned,
+/// pid2_retuned, then ddc_<name> in the family file's order.
+std::vector<std::string> family_configs(const FamilySpec& spec);
+
+/// Runs the family (or its shard) on options.jobs threads; each group owns its plants,
+/// controllers and output files. The rows are ordered by plant, configuration, seed and
+/// target (family file and protocol order), never by finish time, so every output is the same
+/// bytes for every jobs. Writes tuned_gains_<plant>.yaml and the DDC runs' directories
+/// (<plant>/<config>_seed<N>/) into @p out_dir; the whole family also writes results.json and
+/// family_table.md, a shard writes shard.json instead (its rows at full precision and what
+/// merge checks). One progress line per finished group with runs done / total and an ETA.
+/// @throws on any failure (the first failing group's error).
 FamilyResult run_family(const FamilySpec& spec, const std::string& out_dir,
-                        const Progress& progress = {});
+                        const FamilyOptions& options = {}, const Progress& progress = {});
+
+/// What merge_family rebuilt.
+struct MergedFamily {
+  FamilyResult result;
+  std::vector<double> targets_kmh;  ///< the PID protocol's targets (table columns)
+  double never_s = 0;               ///< the protocol's run length (the plots' "never" bar)
+};
+
+/// A set of shard folders that do not make one family: names the folder and the mismatch.
+class MergeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Combines the shard folders written by run_family with options.shard into @p out_dir:
+/// results.json and family_table.md byte-identical to the unsharded run's, and every shard's
+/// tuned_gains_<plant>.yaml and run directories copied beside them.
+/// @throws MergeError if a folder has no shard.json, or the shards differ in family file,
+///         its inputs, program version, seeds or shard count, or a shard is repeated or missing.
+MergedFamily merge_family(const std::vector<std::string>& shard_dirs, const std::string& out_dir);
+
+/// The program version shards record: "ddc_experiment <project version>".
+std::string program_version();
 
 /// `{"runs": [{"plant": …, "config": …, "seed": …, "controller": …, "target_kmh": …,
 /// "t_conv_20_s": …|null, …}]}`.

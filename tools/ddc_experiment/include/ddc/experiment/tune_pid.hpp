@@ -67,8 +67,14 @@ std::vector<GainAxis> pid2_axes();
 /// Grid search (experiment.tune_grid_points per axis, log-spaced) followed by
 /// experiment.tune_refine_rounds rounds of coordinate search with halving log steps, for
 /// PID1 (kp, ki, kd) and PID2 (kp, kd, t_delay_s) alike. Runs use Seeds::tuning_plant noise,
-/// not the evaluation's. Deterministic.
-TuneReport tune_pid(const ExperimentSetup& setup, const Progress& progress = {});
+/// not the evaluation's. Deterministic: the same report for every @p jobs (the independent gain
+/// sets of the grid and of each refinement step run on that many threads). One progress line
+/// per finished grid or refinement round, with runs done / planned and an ETA.
+TuneReport tune_pid(const ExperimentSetup& setup, const Progress& progress = {}, int jobs = 1);
+
+/// Closed-loop runs tune_pid makes at most with @p config (grid + every refinement try, both
+/// controllers); fewer when refinement revisits a gain set.
+std::size_t planned_tune_runs(const ExperimentConfig& config);
 
 /// The tuned gains as a controller.yaml fragment (pid1.*, pid2.* under ros__parameters).
 std::string tuned_gains_yaml(const TuneReport& report);
