@@ -34,5 +34,10 @@ target_link_libraries(ddc_runtime
   PRIVATE ddc_warnings
 )
 
+# The talker's node class as a header, so ddc_container can load it (plugin ddc::examples::Talker).
+add_library(ddc_example_talker_node INTERFACE)
+target_include_directories(ddc_example_talker_node INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/examples)
+target_link_libraries(ddc_example_talker_node INTERFACE ddc_runtime)
+
 add_executable(ddc_example_talker examples/talker.cpp)
-target_link_libraries(ddc_example_talker PRIVATE ddc_runtime ddc_warnings)
+target_link_libraries(ddc_example_talker PRIVATE ddc_example_talker_node ddc_warnings)

@@ -4,6 +4,7 @@
 #include <string>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
@@ -55,6 +56,31 @@ void apply_profile(Qos& q, const QosProfile& profile, const fdds::TypeSupport& t
   q.endpoint().history_memory_policy = history_memory_policy(type);
 }
 
+bool environment_flag(const char* name) {
+  const char* text = std::getenv(name);
+  if (text == nullptr) return false;
+  const std::string value(text);
+  return value == "1" || value == "true" || value == "TRUE" || value == "True";
+}
+
+/// Makes @p discovery a SUPER_CLIENT of the servers in $ROS_DISCOVERY_SERVER. Fast DDS turns a
+/// SIMPLE participant into a plain CLIENT from that variable by itself (at creation, whatever the
+/// transports); it only skips that when the protocol is already something else, as here.
+void become_super_client(eprosima::fastrtps::rtps::DiscoverySettings& discovery) {
+  const char* servers = std::getenv(eprosima::fastdds::rtps::DEFAULT_ROS2_MASTER_URI);
+  if (servers == nullptr || *servers == '\0' ||
+      discovery.discoveryProtocol != eprosima::fastrtps::rtps::DiscoveryProtocol_t::SIMPLE) {
+    return;
+  }
+  eprosima::fastdds::rtps::RemoteServerList_t list;
+  if (!eprosima::fastdds::rtps::load_environment_server_info(servers, list)) {
+    throw DdsError(std::string(eprosima::fastdds::rtps::DEFAULT_ROS2_MASTER_URI) + " = '" + servers +
+                   "': expected host:port[;host:port...] (a host that resolves)");
+  }
+  discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::SUPER_CLIENT;
+  discovery.m_DiscoveryServers = std::move(list);
+}
+
 }  // namespace
 
 int domain_id_from_environment() {
@@ -89,6 +115,7 @@ Context::Context(ContextOptions options) : options_(std::move(options)) {
   auto& discovery = pqos.wire_protocol().builtin.discovery_config;
   discovery.leaseDuration_announcementperiod = to_duration(options_.announcement_period);
   discovery.leaseDuration = to_duration(options_.lease_duration);
+  if (options_.super_client || environment_flag("ROS_SUPER_CLIENT")) become_super_client(discovery);
   switch (options_.transport) {
     case Transport::Default:
       break;

@@ -1,7 +1,11 @@
 #include "ddc/core/runtime/node.hpp"
 
 #include <algorithm>
+#include <condition_variable>
+#include <random>
 #include <set>
+
+#include <unistd.h>
 
 #include "ddc/core/runtime/convert.hpp"
 
@@ -15,6 +19,21 @@ std::string validated(std::string name) {
   validate_node_name(name);
   return name;
 }
+
+/// 64 random bits (never 0, which a watcher may use for "none"), so two instances of a node
+/// — a process and its respawn, or two loads in a container — never share an incarnation.
+std::uint64_t random_incarnation() {
+  std::random_device device;
+  for (;;) {
+    const std::uint64_t value = (static_cast<std::uint64_t>(device()) << 32) ^ device();
+    if (value != 0) return value;
+  }
+}
+
+/// The heartbeat is a stream whose next sample replaces a lost one: best-effort (no
+/// retransmission, no ack traffic; a killed watcher costs the writer nothing), keep-last 1.
+/// A watcher's bond timeout spans many periods, so a lost sample is never a missed bond.
+constexpr QosProfile kHeartbeatQos = qos::kSensor.with_depth(1);
 
 State goal_of(Transition t) {
   switch (t) {
@@ -66,7 +85,9 @@ Node::Node(std::shared_ptr<Context> context, NodeOptions options)
       transition_events_(context_, dds_topic_name(name_ + "/transition_event"), qos::kEvent),
       diagnostics_(context_, dds_topic_name("diagnostics"), qos::kEvent),
       parameters_(name_),
-      machine_(lifecycle_callbacks(), [this](const TransitionEvent& e) { on_transition(e); }) {
+      machine_(lifecycle_callbacks(), [this](const TransitionEvent& e) { on_transition(e); }),
+      incarnation_(random_incarnation()),
+      heartbeat_(context_, dds_topic_name("bond"), kHeartbeatQos) {
   executor_.set_error_handler([this](const std::string& what) { logger_.error("callback failed: " + what); });
   parameters_.on_event([this](const ParameterEvent& event) {
     rcl_interfaces::msg::ParameterEvent msg;
@@ -82,6 +103,15 @@ Node::Node(std::shared_ptr<Context> context, NodeOptions options)
                                     .constraints("fixed at start")
                                     .read_only_value(),
                                 false);
+  sim_timeout_scale_ = declare<double>(
+      ParameterSpec("sim_timeout_scale",
+                    "under use_sim_time: factor on every timeout that guards a wall-clock delay (data "
+                    "staleness, deadman); the launch files set it to the simulation's real_time_factor so "
+                    "that each timeout keeps its wall time at any factor (1 = timeouts in sim seconds)")
+          .range(1.0, 1000.0)
+          .constraints("fixed at start; ignored without use_sim_time")
+          .read_only_value(),
+      1.0);
   if (use_sim_time_) {
     clock_ = std::make_shared<Subscription<rosgraph_msgs::msg::Clock>>(
         context_, dds_topic_name("clock"), qos::kClock,
@@ -118,9 +148,38 @@ void Node::start() {
   }
   executor_.start();
   executor_.post([this] { publish_diagnostics(); });
+  heartbeat_thread_ = std::jthread([this](std::stop_token stop) {
+    std::mutex mutex;
+    std::condition_variable_any wake;
+    std::unique_lock lock(mutex);
+    auto next = std::chrono::steady_clock::now();
+    while (!stop.stop_requested()) {
+      publish_heartbeat();
+      next = std::max(next + kHeartbeatPeriod, std::chrono::steady_clock::now());
+      wake.wait_until(lock, stop, next, [] { return false; });  // wakes at once on stop
+    }
+  });
 }
 
-void Node::stop() { executor_.stop(); }
+void Node::stop() {
+  if (heartbeat_thread_.joinable()) {
+    heartbeat_thread_.request_stop();
+    heartbeat_thread_.join();
+  }
+  executor_.stop();
+}
+
+void Node::publish_heartbeat() {
+  ddc_msgs::msg::Heartbeat beat;
+  beat.stamp(to_time_msg(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count()));
+  beat.node_name(name_);
+  beat.incarnation(incarnation_);
+  beat.pid(static_cast<std::uint32_t>(::getpid()));
+  beat.state_id(static_cast<std::uint8_t>(machine_.state()));
+  heartbeat_.publish(beat);
+}
 
 CallbackReturn Node::on_configure(State) { return CallbackReturn::Success; }
 CallbackReturn Node::on_activate(State) { return CallbackReturn::Success; }

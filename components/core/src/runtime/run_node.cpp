@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <pthread.h>
+#include <stdlib.h>
 
 #include "ddc/core/parameter_file.hpp"
 
@@ -15,11 +16,13 @@ namespace {
 
 void print_usage(const char* program, std::string_view default_name) {
   std::fprintf(stderr,
-               "usage: %s [--name NAME] [--params-file FILE]... [--param name:=value]... [--activate]\n"
+               "usage: %s [--name NAME] [--params-file FILE]... [--param name:=value]... [--activate] [--check-params]\n"
                "  --name NAME          node name (default %.*s)\n"
                "  --params-file FILE   ROS 2 parameter file (/** and node-name keys, ros__parameters)\n"
                "  -p, --param N:=V     parameter override (wins over files)\n"
                "  --activate           configure and activate at start\n"
+               "  --check-params       construct the node on an isolated participant, check every parameter\n"
+               "                       file and value against its declarations, exit (0 ok, 1 error)\n"
                "Environment: ROS_DOMAIN_ID (default 0), FASTRTPS_DEFAULT_PROFILES_FILE (e.g. config/dds/udp_loopback.xml)\n",
                program, static_cast<int>(default_name.size()), default_name.data());
 }
@@ -44,6 +47,37 @@ bool drive(Node& node, Transition transition) {
   return r.succeeded();
 }
 
+/// --check-params: constructing the node applies every override and declares every parameter,
+/// so a wrong type, an out-of-range value or a rejected value throws here; an override that no
+/// declaration consumed is a typo (or a parameter of another node) and an error too. The node
+/// is never configured. Its participant is shared-memory only, on a domain no stack uses and
+/// without a discovery server, so that a second `controller` never appears beside a running one.
+int check_parameters(const std::string& name, NodeOptions options, const NodeFactory& factory) {
+  ::unsetenv("ROS_DISCOVERY_SERVER");
+  try {
+    ContextOptions context_options;
+    context_options.name = name + "_check_params";
+    context_options.domain_id = kCheckParamsDomainId;
+    context_options.transport = Transport::Shm;
+    std::shared_ptr<Context> context = Context::create(context_options);
+    std::shared_ptr<Node> node = factory(context, std::move(options));
+    const std::vector<ParameterOverride> unused = node->parameters().unused_overrides();
+    if (!unused.empty()) {
+      std::string text;
+      for (const ParameterOverride& o : unused) {
+        text.append(o.source).append(": parameter '").append(o.parameter.name)
+            .append("' is not declared by node '").append(name).append("'\n");
+      }
+      std::fputs(text.c_str(), stderr);
+      return 1;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int run_node_main(int argc, char** argv, std::string_view default_name, const NodeFactory& factory) {
@@ -51,6 +85,7 @@ int run_node_main(int argc, char** argv, std::string_view default_name, const No
   NodeOptions options;
   options.name = name;
   bool activate = false;
+  bool check_params = false;
   try {
     ParsedArguments parsed = parse_parameter_args(argc, argv, name);
     options.parameter_overrides = std::move(parsed.overrides);
@@ -61,6 +96,8 @@ int run_node_main(int argc, char** argv, std::string_view default_name, const No
       } else if (rest[i].starts_with("--name=")) {
       } else if (rest[i] == "--activate") {
         activate = true;
+      } else if (rest[i] == "--check-params") {
+        check_params = true;
       } else if (rest[i] == "--help" || rest[i] == "-h") {
         print_usage(argv[0], default_name);
         return 0;
@@ -74,6 +111,8 @@ int run_node_main(int argc, char** argv, std::string_view default_name, const No
     std::fprintf(stderr, "%s: %s\n", argv[0], e.what());
     return 2;
   }
+
+  if (check_params) return check_parameters(name, std::move(options), factory);
 
   // Block the signals in every thread (DDS threads inherit this mask) and wait for them here.
   sigset_t signals;

@@ -61,6 +61,12 @@ struct ContextOptions {
   /// How long a silent participant (killed, unplugged) stays matched; its readers and writers
   /// unmatch after this, which ends pending service calls to it. Fast DDS's default is 20 s.
   std::chrono::milliseconds lease_duration{5000};
+  /// With a Fast DDS discovery server ($ROS_DISCOVERY_SERVER = "host:port[;host:port...]", which
+  /// makes every participant a CLIENT of it): become a SUPER_CLIENT instead, which the server
+  /// sends every participant's endpoints. Tools that list the graph (ddcctl) need that: a CLIENT
+  /// only learns the endpoints that match its own. Also on when $ROS_SUPER_CLIENT is true or 1
+  /// (as in ROS 2's rmw_fastrtps; Fast DDS 2.9 itself ignores it). No effect without a server.
+  bool super_client = false;
   /// Forwarded to the participant listener as on_publisher/subscriber/participant_discovery
   /// (for tools); it must outlive the Context.
   eprosima::fastdds::dds::DomainParticipantListener* discovery_listener = nullptr;

@@ -33,6 +33,11 @@
 /// `<node>/describe_parameters` and `<node>/set_parameters_atomically`; publishes
 /// `<node>/transition_event` (with the reason of a failure), `parameter_events`, and its status on
 /// `diagnostics` at 1 Hz and on change; and, with the parameter use_sim_time, follows `clock`.
+///
+/// From start() to stop() every node also publishes its heartbeat on `bond`
+/// (ddc_msgs/Heartbeat: name, a random 64-bit incarnation per Node instance, pid, lifecycle
+/// state id) every kHeartbeatPeriod of wall time, in every lifecycle state: the bond a lifecycle
+/// manager watches to tell a dead process from a live one and a respawned one from a late one.
 
 #include <atomic>
 #include <chrono>
@@ -40,7 +45,9 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <stop_token>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -104,6 +111,8 @@ class Node {
   /// A `clock` sample this far behind the node's sim time is a restarted simulation (followed,
   /// sim timers restarted); a less old one is a reordered sample (ignored).
   static constexpr std::chrono::milliseconds kSimTimeResetThreshold{500};
+  /// Period of the `bond` heartbeat, wall clock (10 Hz, as nav2's bond).
+  static constexpr std::chrono::milliseconds kHeartbeatPeriod{100};
 
   /// Creates the node's services and publishers and declares `use_sim_time`. The executor does
   /// not run until start() (make_node() calls it), so no callback reaches a half-built node.
@@ -125,6 +134,8 @@ class Node {
   const Logger& log() const { return logger_; }
   Context& context() { return *context_; }
   State state() const { return machine_.state(); }
+  /// Random per Node instance: a respawned node heartbeats with a new one.
+  std::uint64_t incarnation() const { return incarnation_; }
 
   /// Runs a transition on the executor thread and waits for it (inline when called from it).
   TransitionResult trigger(Transition transition);
@@ -192,6 +203,13 @@ class Node {
 
   // --- clock -------------------------------------------------------------------------------
   bool use_sim_time() const { return use_sim_time_; }
+  /// Factor on a timeout that guards a wall-clock delay (a stale stream, a deadman): the
+  /// parameter sim_timeout_scale under use_sim_time, else 1. A simulation at real-time factor
+  /// R runs R sim seconds per wall second, and a node's scheduling jitter is wall time; so a
+  /// 0.3 s staleness bound read in sim seconds would be 30 ms of wall time at R = 10 and trip on
+  /// every scheduler hiccup. Scaled by R it keeps its 0.3 s of wall time — what guards a real
+  /// robot (on wall time, the scale is 1).
+  double timeout_scale() const { return use_sim_time_ ? sim_timeout_scale_ : 1.0; }
   /// ns since the Unix epoch (wall), or the latest `clock` time (0 before the first sample; it
   /// goes back when the simulation restarts, see kSimTimeResetThreshold).
   std::int64_t now_ns() const;
@@ -204,15 +222,16 @@ class Node {
                       std::vector<std::pair<std::string, std::string>> values = {});
 
   Executor& executor() { return executor_; }
-  /// Starts the executor (idempotent). make_node() calls it.
+  /// Starts the executor and the heartbeat (idempotent). make_node() calls it.
   void start();
-  /// Stops the executor: no callback runs after this returns. Must be called before a derived
-  /// node is destroyed (make_node()'s deleter does it). Idempotent.
+  /// Stops the heartbeat and the executor: no callback runs after this returns. Must be called
+  /// before a derived node is destroyed (make_node()'s deleter does it). Idempotent.
   void stop();
 
  private:
   void on_transition(const TransitionEvent& event);
   void publish_diagnostics();
+  void publish_heartbeat();
   void create_services();
   LifecycleStateMachine::Callbacks lifecycle_callbacks();
 
@@ -228,6 +247,7 @@ class Node {
   ParameterStore parameters_;
   LifecycleStateMachine machine_;
   bool use_sim_time_ = false;
+  double sim_timeout_scale_ = 1.0;
   std::atomic<std::int64_t> sim_now_ns_{0};
   std::shared_ptr<Subscription<rosgraph_msgs::msg::Clock>> clock_;
 
@@ -238,6 +258,12 @@ class Node {
   std::shared_ptr<Timer> diagnostic_timer_;
 
   std::vector<std::shared_ptr<void>> services_;
+
+  const std::uint64_t incarnation_;
+  Publisher<ddc_msgs::msg::Heartbeat> heartbeat_;
+  /// Its own thread, not an executor timer: the bond says the process is alive, so a long
+  /// transition or service handler on the executor must not silence it.
+  std::jthread heartbeat_thread_;
 };
 
 /// Constructs a node, starts its executor, and returns it with a deleter that stops the
