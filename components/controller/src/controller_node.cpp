@@ -150,6 +150,9 @@ ControllerNode::CallbackReturn ControllerNode::on_configure(State) {
   try {
     const ControllerParams params = controller_params_from(parameters());
     ControllerNodeParams node = controller_node_params_from(parameters());
+    // Staleness bounds keep their wall time on a faster-than-real-time simulation (Node::timeout_scale).
+    node.safety.stale_timeout_s *= timeout_scale();
+    node.safety.joint_state_timeout_s *= timeout_scale();
     std::optional<ddcnet::Ensemble> model;
     std::string source = "none";
     if (!node.model_file.empty()) {

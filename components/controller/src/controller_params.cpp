@@ -91,14 +91,16 @@ int declare_count(Target store, std::string name, int default_value,
                                           std::move(description)));
 }
 
-/// Seeds are integers in ROS 2 parameter files (int64); negative values are refused rather than
-/// wrapped, so a typo cannot silently become a different seed.
+/// Seeds are uint64 (ddc_experiment derives them with splitmix64, so half of them are above
+/// 2^63) and ROS 2 parameters are int64: a seed is its two's-complement int64, so a tool can set
+/// every seed ddc_experiment uses (ddc_stack_experiment does) and -1 means 2^64 − 1.
 std::uint64_t declare_seed(Target store, std::string name, std::uint64_t default_value,
                            std::string description) {
   return static_cast<std::uint64_t>(declare_integer(store, std::move(name),
-                                                    static_cast<std::int64_t>(default_value), 0,
+                                                    static_cast<std::int64_t>(default_value),
+                                                    std::numeric_limits<std::int64_t>::min(),
                                                     std::numeric_limits<std::int64_t>::max(),
-                                                    std::move(description)));
+                                                    std::move(description) + " (uint64 as int64 bits)"));
 }
 
 /// Declares (if asked) and reads every controller parameter; the checks of combinations run

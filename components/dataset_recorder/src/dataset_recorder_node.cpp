@@ -123,7 +123,7 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_configure(State) {
     o.session_prefix = get<std::string>("session_prefix");
     o.source = get<std::string>("source");
     o.stream.control_period_s = get<double>("control_period_s");
-    o.stream.max_state_age_s = get<double>("max_state_age_s");
+    o.stream.max_state_age_s = get<double>("max_state_age_s") * timeout_scale();
     o.stream.gap_periods = get<double>("gap_periods");
     o.metadata_period_s = get<double>("metadata_period_s");
     o.coverage.horizon = static_cast<int>(get<std::int64_t>("coverage.horizon"));

@@ -96,7 +96,7 @@ MuscleActuatorAdapterNode::CallbackReturn MuscleActuatorAdapterNode::on_configur
     o.joint_max_deg = get<double>("joint_max_deg");
     o.max_rate_dps = get<double>("max_rate_dps");
     o.tension_limit_n = get<std::vector<double>>("tension_limit_n");
-    o.command_timeout = from_seconds(get<double>("command_timeout_s"));
+    o.command_timeout = from_seconds(get<double>("command_timeout_s") * timeout_scale());
     if (get<bool>("release_on_command_timeout")) o.release_deg = get<double>("release_deg");
     shaper_.emplace(mapper, std::move(o));
     estimator_.emplace(mapper, get<double>("velocity_filter_tau_s"));
@@ -105,7 +105,7 @@ MuscleActuatorAdapterNode::CallbackReturn MuscleActuatorAdapterNode::on_configur
     if (joint_name_.empty()) throw ShaperConfigError("joint_name = '': must name the joint");
     const auto names = table.muscle_names();
     muscle_names_.assign(names.begin(), names.end());
-    state_timeout_ = from_seconds(get<double>("state_timeout_s"));
+    state_timeout_ = from_seconds(get<double>("state_timeout_s") * timeout_scale());
     period_ = from_seconds(1.0 / get<double>("publish_rate_hz"));
 
     command_msg_ = {};

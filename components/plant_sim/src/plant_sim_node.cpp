@@ -23,6 +23,9 @@ using core::ParameterSpec;
 using SteadyClock = std::chrono::steady_clock;
 
 constexpr auto kHealthPeriod = 1s;
+/// How long a reset request waits for the sim thread to swap the plant in: it looks at every
+/// step (1 ms of sim time), so this only bounds a sim thread that has stopped.
+constexpr auto kResetTimeout = 2s;
 /// Steps run between two looks at the stop request and two status snapshots: 0.1 s of sim time
 /// at the default 1 kHz step, a few hundred µs of CPU; bounds how long deactivate waits.
 constexpr std::uint64_t kMaxBatchSteps = 100;
@@ -78,8 +81,10 @@ void PlantSimNode::declare_parameters() {
   declare<std::vector<std::string>>(
       ParameterSpec("plant_set", "plant parameter overrides, each 'section.key=value' (e.g. coms.delay=0.6)"),
       std::vector<std::string>{});
-  declare<std::int64_t>(ParameterSpec("seed", "seed of the plant's sensor noise (same seed, same run)")
-                            .integer_range_of(0, std::numeric_limits<std::int64_t>::max()),
+  declare<std::int64_t>(ParameterSpec("seed", "seed of the plant's sensor noise (same seed, same run; a uint64 "
+                                              "seed as its int64 bits); read at configure and at each ~/reset")
+                            .integer_range_of(std::numeric_limits<std::int64_t>::min(),
+                                              std::numeric_limits<std::int64_t>::max()),
                         1);
   declare<double>(ParameterSpec("real_time_factor", "sim seconds per wall second (1 = real time, 10 = ten times faster)")
                       .range(0.01, 1000.0),
@@ -95,6 +100,11 @@ void PlantSimNode::declare_parameters() {
   declare<double>(ParameterSpec("max_lag_s", "wall time behind schedule before a WARN diagnostic (falling behind) [s]")
                       .range(0.001, 60.0),
                   0.1);
+  declare<double>(ParameterSpec("max_catch_up_s",
+                                "wall time of backlog the simulation catches up by running faster than real_time_factor; "
+                                "beyond it the delay is given up (it ran slower for a while) [s]; 0 = catch up all of it")
+                      .range(0.0, 60.0),
+                  0.0);
   declare<std::string>(ParameterSpec("transport", "where the COMS frames go: udp (cannelloni), socketcan or log (candump -L)")
                            .constraints("one of udp, socketcan, log"),
                        "udp");
@@ -145,6 +155,7 @@ PlantSimNode::CallbackReturn PlantSimNode::on_configure(State) {
     pacer_.emplace(params.sim.dt, get<double>("real_time_factor"));
     start_time_ns_ = std::llround(get<double>("start_time_s") * 1e9);
     max_lag_s_ = get<double>("max_lag_s");
+    max_catch_up_s_ = get<double>("max_catch_up_s");
 
     SendTransportConfig t;
     t.kind = parse_send_transport_kind(get<std::string>("transport"));
@@ -159,6 +170,8 @@ PlantSimNode::CallbackReturn PlantSimNode::on_configure(State) {
     const std::string dbc_file = get<std::string>("dbc_file");
     if (dbc_file.empty()) throw SimConfigError("dbc_file = '': must name a DBC file");
     can::DbcDatabase database = can::load_dbc(dbc_file);
+    // A quirk the parser read past (issue 13) is the user's to know: one line each, at configure.
+    for (const can::DbcWarning& w : database.warnings) log().warn("DBC: " + w.text);
     const std::string checks_file = get<std::string>("checks_file");
     std::vector<can::CheckConfig> checks;
     if (!checks_file.empty()) checks = can::load_check_config(checks_file);
@@ -177,6 +190,7 @@ PlantSimNode::CallbackReturn PlantSimNode::on_configure(State) {
     } catch (const plant::PlantConfigError& e) {
       throw SimConfigError(plant_file + ": " + e.what());
     }
+    plant_params_ = params;
     transport_config_ = std::move(t);
     truncate_log_ = true;
     sim_ = SimStatus{};
@@ -201,6 +215,8 @@ PlantSimNode::CallbackReturn PlantSimNode::on_configure(State) {
     clock_pub_ = create_publisher<rosgraph_msgs::msg::Clock>("clock", core::qos::kClock.with_depth(kClockWriterDepth));
     command_sub_ = create_subscription<ddc_msgs::msg::MuscleCommand>(
         "musashi/muscle_command", core::qos::kCommand, [this](const auto& m) { on_muscle_command(m); });
+    reset_srv_ = create_service<ddc_srvs::srv::Trigger_Request, ddc_srvs::srv::Trigger_Response>(
+        "~/reset", [this](const ddc_srvs::srv::Trigger_Request& r) { return on_reset(r); });
   } catch (const std::exception& e) {
     release();
     log().error(std::string("configure failed: ") + e.what());
@@ -295,6 +311,7 @@ void PlantSimNode::stop_sim() {
 }
 
 void PlantSimNode::release() {
+  reset_srv_.reset();
   command_sub_.reset();
   state_pub_.reset();
   clock_pub_.reset();
@@ -316,6 +333,15 @@ void PlantSimNode::sim_loop() {
     }
     publish_status_snapshot();
     for (;;) {
+      if (max_catch_up_s_ > 0) {
+        // A stall (a loaded machine) must not come back as a burst far above the factor: the
+        // stack on this clock would see its data go stale in sim time.
+        const double given_up = pacer_->limit_backlog(steady_now(), sim_.steps, max_catch_up_s_);
+        if (given_up > 0) {
+          sim_.given_up_s += given_up;
+          ++sim_.slowdowns;
+        }
+      }
       const std::uint64_t owed = pacer_->steps_owed(steady_now(), sim_.steps);
       const std::uint64_t batch = std::min(owed, kMaxBatchSteps);
       for (std::uint64_t i = 0; i < batch; ++i) step_once();
@@ -342,6 +368,16 @@ void PlantSimNode::sim_loop() {
 }
 
 void PlantSimNode::step_once() {
+  if (reset_pending_.load(std::memory_order_acquire)) {
+    std::uint64_t seed = 0;
+    {
+      std::lock_guard lock(reset_mutex_);
+      seed = *reset_seed_;
+      reset_seed_.reset();
+      reset_pending_.store(false, std::memory_order_release);
+    }
+    apply_reset(seed);
+  }
   if (command_pending_.load(std::memory_order_acquire)) {
     std::lock_guard lock(command_mutex_);
     plant_->set_muscle_command(pending_command_);
@@ -431,6 +467,55 @@ void PlantSimNode::on_muscle_command(const ddc_msgs::msg::MuscleCommand& message
   ++commands_accepted_;
 }
 
+ddc_srvs::srv::Trigger_Response PlantSimNode::on_reset(const ddc_srvs::srv::Trigger_Request& request) {
+  ddc_srvs::srv::Trigger_Response reply;
+  reply.id(request.id());
+  if (!plant_) {
+    reply.success(false);
+    reply.message("not configured: configure first");
+    return reply;
+  }
+  const auto seed = static_cast<std::uint64_t>(get<std::int64_t>("seed"));
+  std::unique_lock lock(reset_mutex_);
+  const std::uint64_t target = resets_done_ + 1;
+  if (!running_) {
+    // No sim thread: this thread owns the plant.
+    lock.unlock();
+    apply_reset(seed);
+    lock.lock();
+  } else {
+    reset_seed_ = seed;
+    reset_pending_.store(true, std::memory_order_release);
+    wake_.notify_all();
+    if (!reset_done_.wait_for(lock, kResetTimeout, [&] { return resets_done_ >= target; })) {
+      reset_pending_.store(false, std::memory_order_release);
+      reset_seed_.reset();
+      reply.success(false);
+      reply.message("the simulation did not take the reset within " +
+                    std::to_string(std::chrono::duration_cast<std::chrono::seconds>(kResetTimeout).count()) + " s");
+      return reply;
+    }
+  }
+  const double at_s = last_reset_sim_s_;
+  lock.unlock();
+  const std::string text = "reset: a fresh plant (seed " + std::to_string(seed) + ") at sim time " + fmt(at_s, 6) + " s";
+  log().info(text);
+  reply.success(true);
+  reply.message(text);
+  return reply;
+}
+
+void PlantSimNode::apply_reset(std::uint64_t seed) {
+  plant_.emplace(plant_params_, seed);
+  last_speed_seq_ = plant_->sensors().speed_frame_seq;
+  plant_->set_pedal_estop(applied_estop_);
+  publish_status_snapshot();
+  std::lock_guard lock(reset_mutex_);
+  last_reset_sim_s_ = static_cast<double>(sim_time_ns(sim_.steps)) * 1e-9;
+  ++resets_done_;
+  reset_done_.notify_all();
+}
+
 void PlantSimNode::report_health() {
   if (!plant_) return;
   SimStatus s;
@@ -440,7 +525,10 @@ void PlantSimNode::report_health() {
   }
   const double requested = pacer_->real_time_factor();
   const double achieved = meter_.measure(steady_now(), s.sim_time_s);
-  const bool behind = s.backlog_s > max_lag_s_;
+  // Behind: the backlog is over max_lag_s, or (with max_catch_up_s) delay was given up since the
+  // last report — the achieved factor then says by how much.
+  const bool behind = s.backlog_s > max_lag_s_ || s.slowdowns != reported_slowdowns_;
+  reported_slowdowns_ = s.slowdowns;
   std::string message = behind ? "falling behind: achieved real-time factor " + fmt(achieved, 4) + " of " +
                                      fmt(requested, 4) + " (" + fmt(s.backlog_s, 3) + " s behind)"
                                : "running at real-time factor " + fmt(achieved, 4) + " of " + fmt(requested, 4);
@@ -457,6 +545,7 @@ void PlantSimNode::report_health() {
                   {"real_time_factor", fmt(requested)},
                   {"achieved_real_time_factor", fmt(achieved)},
                   {"behind_s", fmt(s.backlog_s)},
+                  {"given_up_s", fmt(s.given_up_s)},
                   {"steps", std::to_string(s.steps)},
                   {"frames_sent", std::to_string(s.frames_sent)},
                   {"send_errors", std::to_string(s.send_errors)},

@@ -80,6 +80,14 @@ double SimPacer::backlog_s(Nanos wall_now, std::uint64_t steps_done) const {
   return static_cast<double>(owed) * dt_s_ / factor_;
 }
 
+double SimPacer::limit_backlog(Nanos wall_now, std::uint64_t steps_done, double max_backlog_s) {
+  const double behind_s = backlog_s(wall_now, steps_done);
+  if (behind_s <= max_backlog_s) return 0.0;
+  anchor_wall_ = wall_now - Nanos(std::llround(max_backlog_s * 1e9));
+  anchor_steps_ = steps_done;
+  return behind_s - max_backlog_s;
+}
+
 void RealTimeMeter::reset(Nanos wall_now, double sim_time_s) {
   wall_ = wall_now;
   sim_s_ = sim_time_s;

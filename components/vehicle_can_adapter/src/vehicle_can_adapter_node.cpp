@@ -125,6 +125,8 @@ VehicleCanAdapterNode::CallbackReturn VehicleCanAdapterNode::on_configure(State)
     const std::string dbc_file = get<std::string>("dbc_file");
     if (dbc_file.empty()) throw TrackerConfigError("dbc_file = '': must name a DBC file");
     can::DbcDatabase database = can::load_dbc(dbc_file);
+    // A quirk the parser read past (issue 13) is the user's to know: one line each, at configure.
+    for (const can::DbcWarning& w : database.warnings) log().warn("DBC: " + w.text);
     const std::string checks_file = get<std::string>("checks_file");
     std::vector<can::CheckConfig> checks;
     if (!checks_file.empty()) checks = can::load_check_config(checks_file);
@@ -134,7 +136,7 @@ VehicleCanAdapterNode::CallbackReturn VehicleCanAdapterNode::on_configure(State)
     o.accel_pedal_signal = get<std::string>("accel_pedal_signal");
     o.accel_pedal_scale = get<double>("accel_pedal_scale");
     o.motor_torque_signal = get<std::string>("motor_torque_signal");
-    o.stale_timeout = from_seconds(get<double>("stale_timeout_s"));
+    o.stale_timeout = from_seconds(get<double>("stale_timeout_s") * timeout_scale());
     o.accel_filter_tau_s = get<double>("accel_filter_tau_s");
     // The kernel's receive stamps and a log's times are wall time; under sim time only the node
     // clock matches the plant's rate.

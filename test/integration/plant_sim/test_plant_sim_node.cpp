@@ -38,7 +38,7 @@ using MuscleCommand = ddc_msgs::msg::MuscleCommand;
 using DiagnosticArray = diagnostic_msgs::msg::DiagnosticArray;
 using DiagnosticStatus = diagnostic_msgs::msg::DiagnosticStatus;
 
-// Domains 80–88 are this file's.
+// Domains 80–88 and 20 are this file's.
 constexpr int kLifecycleDomain = 80;
 constexpr int kParameterDomain = 81;
 constexpr int kFramesDomain = 82;
@@ -48,6 +48,7 @@ constexpr int kRejectDomain = 85;
 constexpr int kBehindDomain = 86;
 constexpr int kShippedFileDomain = 87;
 constexpr int kAdapterDomain = 88;
+constexpr int kResetDomain = 20;
 
 constexpr double kFactor = 20.0;          // sim s per wall s in these tests
 constexpr double kClockRateHz = 100.0;    // 2000 clock samples per wall second at kFactor
@@ -472,6 +473,69 @@ TEST(PlantSimNode, PressingCommandRaisesTheAnkleAndTheSpeedAndTheEstopReleasesTh
   ASSERT_TRUE(released) << "no diagnostic with pedal_released = true";
   EXPECT_EQ(test::diagnostic_value(*released, "commands_applied"), "1");
   ASSERT_TRUE(node->trigger(core::Transition::Deactivate).succeeded());
+}
+
+TEST(PlantSimNode, ResetGivesAFreshPlantAtRestWhileTheClockGoesOn) {
+  using TriggerRequest = ddc_srvs::srv::Trigger_Request;
+  using TriggerResponse = ddc_srvs::srv::Trigger_Response;
+  auto node_context = test::loopback_context(kResetDomain, "sim");
+  auto probe_context = test::loopback_context(kResetDomain, "probe");
+  Collector<MuscleState> states(probe_context, "musashi/muscle_state", core::qos::kSensor.with_depth(10000));
+  Collector<Clock> clock(probe_context, "clock", core::qos::kClock.with_depth(100000));
+  core::Publisher<MuscleCommand> commands(probe_context, core::dds_topic_name("musashi/muscle_command"), core::qos::kCommand);
+  core::Client<TriggerRequest, TriggerResponse> reset(probe_context, "sim_reset/reset");
+  ComsReceiver can_rx;
+  auto node = make_sim(node_context, "sim_reset", {param("udp.remote_port", std::int64_t{can_rx.port()})});
+  EXPECT_THROW(reset.call(TriggerRequest{}, 1s), core::ServiceError) << "an unconfigured plant_sim serves no reset";
+  ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
+  ASSERT_TRUE(states.wait_matched()) << "muscle_state not discovered within 10 s";
+  ASSERT_TRUE(eventually([&] { return commands.matched_subscriptions() > 0; }, test::kDiscoveryTimeout))
+      << "muscle_command subscription not discovered within 10 s";
+  ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
+  const auto first = states.wait_for([](const MuscleState&) { return true; });
+  ASSERT_TRUE(first) << "no muscle_state within 5 s";
+  const double rest_deg = first->joint_encoder_deg();
+
+  // Press (as the pressing test does) until the car moves at more than 2 km/h.
+  MuscleCommand press;
+  press.names({"tibialis_anterior", "soleus", "gastrocnemius"});
+  press.length_m({first->length_m()[0] + 0.012, first->length_m()[1] - 0.015, first->length_m()[2] - 0.015});
+  press.max_tension_n({700.0, 700.0, 700.0});
+  ASSERT_TRUE(commands.publish(press));
+  ASSERT_TRUE(eventually([&] { return can_rx.last().speed_kmh > 2.0; }, kLongWait)) << "the car is not speeding up";
+  // Stop pressing: hold the rest lengths, so that the fresh plant is not pressed again.
+  MuscleCommand hold = press;
+  hold.length_m(first->length_m());
+  ASSERT_TRUE(commands.publish(hold));
+  const double before_s = latest_clock(clock);
+
+  const TriggerResponse r = reset.call(TriggerRequest{}, 5s);
+  ASSERT_TRUE(r.success()) << r.message();
+  EXPECT_NE(r.message().find("seed 1"), std::string::npos) << r.message();
+  // The reply names the sim time of the swap. The clock goes on (never back), and the first CAN
+  // cycles after the reset read a car at rest.
+  const std::size_t at = r.message().find("at sim time ");
+  ASSERT_NE(at, std::string::npos) << r.message();
+  const double reset_at_s = std::stod(r.message().substr(at + 12));
+  EXPECT_GE(reset_at_s, before_s);
+  ASSERT_TRUE(eventually([&] { return latest_clock(clock) > reset_at_s + 1.0; }, kLongWait)) << "the clock stopped";
+  const std::vector<double> times = clock_times(clock);
+  for (std::size_t i = 1; i < times.size(); ++i) ASSERT_GT(times[i], times[i - 1]) << "clock went back at sample " << i;
+  std::optional<double> speed_after;
+  for (const Cycle& c : can_rx.cycles()) {
+    if (c.sim_time_s > reset_at_s && c.sim_time_s < reset_at_s + 0.1) speed_after = c.speed_kmh;
+  }
+  ASSERT_TRUE(speed_after) << "no CAN cycle in the 0.1 s after the reset";
+  EXPECT_LT(*speed_after, 1.0) << "the fresh plant is still moving";
+  const auto rested = states.wait_for([&](const MuscleState& m) { return seconds(m.stamp()) > reset_at_s + 0.5; }, kLongWait);
+  ASSERT_TRUE(rested);
+  EXPECT_NEAR(rested->joint_encoder_deg(), rest_deg, 1.0) << "the ankle is not back at its start posture";
+  ASSERT_TRUE(node->trigger(core::Transition::Deactivate).succeeded());
+  // Inactive: the reset is applied on the spot.
+  ASSERT_TRUE(node->parameters().set({{"seed", std::int64_t{7}}}).successful);
+  const TriggerResponse inactive = reset.call(TriggerRequest{}, 5s);
+  EXPECT_TRUE(inactive.success()) << inactive.message();
+  EXPECT_NE(inactive.message().find("seed 7"), std::string::npos) << inactive.message();
 }
 
 TEST(PlantSimNode, RejectsMalformedMuscleCommandsAndCountsThem) {

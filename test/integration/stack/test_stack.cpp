@@ -69,6 +69,7 @@ constexpr int kClosedLoopDomain = 180;
 constexpr int kRecordTrainDomain = 181;
 constexpr int kSafetyDomain = 182;
 constexpr int kColdRestartDomain = 183;
+constexpr int kSafetyFastDomain = 184;
 
 constexpr double kTargetKmh = 5.0;
 constexpr double kBand = 0.20;            // ±20 % of the target (the paper's T_conv(20 %) at 5 km/h)
@@ -106,23 +107,6 @@ std::vector<core::ParameterOverride> shipped(const std::string& file, const std:
   std::vector<core::ParameterOverride> p = core::load_parameter_file(config(file), node);
   p.insert(p.end(), std::make_move_iterator(extra.begin()), std::make_move_iterator(extra.end()));
   return p;
-}
-
-/// The shipped value of @p key (a double in config/<file>) times @p factor, as an override.
-///
-/// The stack's timeouts guard wall-clock latency (a UDP datagram or a thread delayed by the
-/// scheduler) but are counted in sim time: at real-time factor k a timeout T tolerates only T/k
-/// of wall delay, 10 ms for vehicle_can_adapter's 0.1 s at k = 10, which a loaded 2-core machine
-/// exceeds (seen: a spurious valid = false released the controller mid-run). Scaled by k they
-/// tolerate what the shipped values tolerate at real time.
-core::ParameterOverride scaled(const std::string& file, const std::string& node, const std::string& key, double factor) {
-  for (const core::ParameterOverride& o : core::load_parameter_file(config(file), node)) {
-    if (o.parameter.name == key) {
-      return {core::Parameter{key, std::get<double>(o.parameter.value) * factor},
-              o.source + " x real-time factor " + std::to_string(factor)};
-    }
-  }
-  throw std::runtime_error(key + " is not in " + config(file));
 }
 
 double seconds(const builtin_interfaces::msg::Time& t) { return static_cast<double>(core::from_time_msg(t)) * 1e-9; }
@@ -323,19 +307,13 @@ class Stack {
                                                     {param("dbc_file", config("coms.dbc")),
                                                      param("checks_file", config("coms_checks.yaml")),
                                                      param("udp.port", std::int64_t{port_}),
-                                                     param("use_sim_time", true),
-                                                     scaled("vehicle_can_adapter.yaml", "vehicle_can_adapter",
-                                                            "stale_timeout_s", options_.real_time_factor)})});
+                                                     param("use_sim_time", true), timeout_scale()})});
     }
     muscles = core::make_node<muscle::MuscleActuatorAdapterNode>(
         nodes_context_, core::NodeOptions{"muscle_actuator_adapter",
                                           shipped("muscle_actuator_adapter.yaml", "muscle_actuator_adapter",
                                                   {param("table_file", config("joint_muscle_table.yaml")),
-                                                   param("use_sim_time", true),
-                                                   scaled("muscle_actuator_adapter.yaml", "muscle_actuator_adapter",
-                                                          "command_timeout_s", options_.real_time_factor),
-                                                   scaled("muscle_actuator_adapter.yaml", "muscle_actuator_adapter",
-                                                          "state_timeout_s", options_.real_time_factor)})});
+                                                   param("use_sim_time", true), timeout_scale()})});
     if (options_.controller) controller = make_controller(false);
     if (options_.recorder_trainer) {
       recorder = core::make_node<dataset_recorder::DatasetRecorderNode>(
@@ -344,8 +322,7 @@ class Stack {
                                                     {param("root_dir", scratch_ / "datasets"),
                                                      param("controller_params_file", config("controller.yaml")),
                                                      param("auto_start", false), param("use_sim_time", true),
-                                                     scaled("dataset_recorder.yaml", "dataset_recorder",
-                                                            "max_state_age_s", options_.real_time_factor)})});
+                                                     timeout_scale()})});
       trainer = core::make_node<trainer::TrainerNode>(
           nodes_context_, core::NodeOptions{"trainer", shipped("trainer.yaml", "trainer",
                                                                {param("model_dir", scratch_ / "models"),
@@ -363,6 +340,15 @@ class Stack {
     adapter.reset();
   }
 
+  /// The stack's timeouts guard wall-clock latency (a UDP datagram or a thread delayed by the
+  /// scheduler): each sim-time node scales them by the real-time factor (Node::timeout_scale), as
+  /// the launch files do. Unscaled, vehicle_can_adapter's 0.1 s is 10 ms of wall time at factor
+  /// 10, which a loaded 2-core machine exceeds (seen: a spurious valid = false released the
+  /// controller mid-run).
+  core::ParameterOverride timeout_scale() const {
+    return core::ParameterOverride{core::Parameter{"sim_timeout_scale", options_.real_time_factor}, "the test"};
+  }
+
   /// A controller from config/controller.yaml on sim time, in the stack's mode, target 5 km/h.
   std::shared_ptr<controller::ControllerNode> make_controller(bool arm_on_activate) {
     auto node = core::make_node<controller::ControllerNode>(
@@ -370,11 +356,7 @@ class Stack {
         core::NodeOptions{"controller", shipped("controller.yaml", "controller",
                                                 {param("use_sim_time", true), param("mode", options_.mode),
                                                  param("target_kmh", kTargetKmh),
-                                                 param("arm_on_activate", arm_on_activate),
-                                                 scaled("controller.yaml", "controller", "stale_timeout_s",
-                                                        options_.real_time_factor),
-                                                 scaled("controller.yaml", "controller", "joint_state_timeout_s",
-                                                        options_.real_time_factor)})});
+                                                 param("arm_on_activate", arm_on_activate), timeout_scale()})});
     EXPECT_EQ(unused_overrides(*node), "") << "keys of controller.yaml that are not parameters";
     return node;
   }
@@ -473,9 +455,7 @@ class Stack {
         "--param", "checks_file:=" + config("coms_checks.yaml"),
         "--param", "udp.port:=" + std::to_string(port_),
         "--param", "use_sim_time:=true",
-        "--param", "stale_timeout_s:=" + std::to_string(std::get<double>(
-                       scaled("vehicle_can_adapter.yaml", "vehicle_can_adapter", "stale_timeout_s",
-                              options_.real_time_factor).parameter.value)),
+        "--param", "sim_timeout_scale:=" + std::to_string(options_.real_time_factor),
         "--activate"};
     // Through env(1), so the variables reach the child only, not this process's participants.
     adapter_process_ = std::make_unique<test::ChildProcess>("/usr/bin/env", args);
@@ -743,13 +723,19 @@ TEST(Stack, RecordTrainDrive) {
 
 // A low factor: a stall of the controller's thread costs factor × its wall length in sim time,
 // and the bound below leaves one control period of slack.
-constexpr double kSafetyFactor = 2.0;
+// The staleness bound must hold at the launch files' real-time factors: at 1 (real time) and at
+// 10 (the sim launch file's default), the controller keeps its stale_timeout_s of WALL time,
+// i.e. stale_timeout_s x factor of sim time (Node::timeout_scale) — never less, so a scheduler
+// hiccup of a few ms at factor 10 cannot fault it, and not much more.
+class SafetyAtFactor : public testing::TestWithParam<double> {};
 
-TEST(Stack, SafetyAdapterStops) {
-  Stack stack({.domain = kSafetyDomain, .real_time_factor = kSafetyFactor, .mode = "pid2", .controller = true,
-               .adapter_process = true, .recorder_trainer = false});
+TEST_P(SafetyAtFactor, AdapterStopsReleasesWithinTheScaledTimeout) {
+  const double factor = GetParam();
+  Stack stack({.domain = factor < 2.0 ? kSafetyDomain : kSafetyFastDomain, .real_time_factor = factor,
+               .mode = "pid2", .controller = true, .adapter_process = true, .recorder_trainer = false});
   ASSERT_NO_FATAL_FAILURE(stack.bring_up());
-  const double stale_timeout_s = stack.controller->get<double>("stale_timeout_s");
+  // The timeout in sim seconds: the file's wall-clock bound times the factor.
+  const double stale_timeout_s = stack.controller->get<double>("stale_timeout_s") * factor;
   const double release_rate_dps = stack.controller->get<double>("release_rate_dps");
   const double control_period_s = 1.0 / stack.controller->get<double>("control_rate_hz");
   const double u_min = stack.controller->get<double>("u_min_deg");
@@ -773,7 +759,7 @@ TEST(Stack, SafetyAdapterStops) {
   ASSERT_TRUE(error) << "no ERROR diagnostic naming the stale vehicle/state";
   EXPECT_NE(error->message().find("vehicle/state stale"), std::string::npos) << error->message();
   EXPECT_EQ(value(*error, "armed"), "false");
-  ASSERT_TRUE(stack.wait_sim(killed_at + 1.0));
+  ASSERT_TRUE(stack.wait_sim(killed_at + stale_timeout_s + 1.0));  // past the fault and the release ramp
 
   double last_vehicle_s = 0;
   stack.vehicle.for_each([&](const VehicleState& v) { last_vehicle_s = std::max(last_vehicle_s, seconds(v.stamp())); });
@@ -787,6 +773,8 @@ TEST(Stack, SafetyAdapterStops) {
   const double bound_s = last_vehicle_s + stale_timeout_s + control_period_s + (u_fault - u_min) / release_rate_dps;
   EXPECT_LE(released->first, bound_s) << "u_min reached at sim time " << released->first << ", last vehicle/state "
                                        << last_vehicle_s << ", ramp from " << u_fault << " deg";
+  EXPECT_GE(released->first, last_vehicle_s + stale_timeout_s)
+      << "released before the scaled timeout (" << stale_timeout_s << " s of sim time at factor " << factor << ")";
   std::cout << "adapter killed: last vehicle/state at " << last_vehicle_s << " s, pedal command " << u_fault
             << " deg, u_min at " << released->first << " s (" << released->first - last_vehicle_s
             << " s later; bound " << bound_s - last_vehicle_s << " s)\n";
@@ -818,6 +806,12 @@ TEST(Stack, SafetyAdapterStops) {
     return false;
   }, kLongWait)) << "no pressing command after the re-arm";
 }
+
+INSTANTIATE_TEST_SUITE_P(RealTimeFactors, SafetyAtFactor, testing::Values(1.0, 10.0),
+                         [](const testing::TestParamInfo<double>& i) {
+                           std::string name = "x";  // append: GCC 12 -Wrestrict misfires on "x" + string
+                           return name.append(std::to_string(static_cast<int>(i.param)));
+                         });
 
 // --- 4 -------------------------------------------------------------------------------------------
 

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <variant>
 #include <vector>
@@ -195,8 +196,14 @@ TEST(ControllerParams, RejectsAZeroBudgetAndANegativeLevelStartNamingThem) {
   EXPECT_NE(error.find("schedule.budget_s"), std::string::npos) << error;
   error = expect_error("controller:\n  ros__parameters:\n    schedule:\n      level_start_deg_per_kmh: -0.5\n");
   EXPECT_NE(error.find("schedule.level_start_deg_per_kmh"), std::string::npos) << error;
-  error = expect_error("controller:\n  ros__parameters:\n    schedule:\n      seed: -3\n");
-  EXPECT_NE(error.find("schedule.seed"), std::string::npos) << error;
+}
+
+TEST(ControllerParams, TakesANegativeSeedAsTheBitsOfAUint64Seed) {
+  // ddc_experiment's derived seeds are uint64 (half above 2^63); a node parameter is int64.
+  const ParamFile file("controller:\n  ros__parameters:\n    random:\n      seed: -3\n    ddc:\n      seed: -1\n");
+  const ControllerParams p = load_controller_params(file.path());
+  EXPECT_EQ(p.random.seed, std::numeric_limits<std::uint64_t>::max() - 2);
+  EXPECT_EQ(p.ddc.optimizer.seed, std::numeric_limits<std::uint64_t>::max());
 }
 
 TEST(ControllerParams, AcceptsModeScheduled) {

@@ -79,6 +79,20 @@ TEST(SimPacer, FallsBehindWithoutSkippingAndCatchesUp) {
   EXPECT_EQ(done, 12000u) << "1.2 s of wall × 10 / 1 ms, none skipped";
 }
 
+TEST(SimPacer, LimitBacklogGivesUpTheDelayBeyondTheBound) {
+  SimPacer p(kDt, 10.0);  // owes 10 steps per wall ms
+  p.start(kWall0, 0);
+  // A 1 s stall: 10 000 steps owed, 1 s of wall time behind.
+  const Nanos wall = kWall0 + 1s;
+  EXPECT_DOUBLE_EQ(p.limit_backlog(wall, 0, 2.0), 0.0) << "within the bound: nothing given up";
+  EXPECT_EQ(p.steps_owed(wall, 0), 10000u);
+  EXPECT_NEAR(p.limit_backlog(wall, 0, 0.05), 0.95, 1e-12);
+  EXPECT_EQ(p.steps_owed(wall, 0), 500u) << "0.05 s of wall time x 10 / 1 ms still owed, no more";
+  EXPECT_NEAR(p.backlog_s(wall, 0), 0.05, 1e-12);
+  // From there the schedule goes on at the factor, without drift.
+  EXPECT_EQ(p.steps_owed(wall + 100ms, 500), 1000u);
+}
+
 TEST(SimPacer, RestartDoesNotOweTheTimeSpentStopped) {
   SimPacer p(kDt, 1.0);
   p.start(kWall0, 0);

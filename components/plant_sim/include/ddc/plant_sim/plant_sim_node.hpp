@@ -16,6 +16,12 @@
 /// and builds the plant; activate opens the transport and starts the thread; deactivate stops
 /// and joins it (the plant's state persists); cleanup destroys the plant (a new configure
 /// starts again from t = 0).
+///
+/// `<node>/reset` (ddc_srvs/Trigger, inactive or active) replaces the plant with a fresh one —
+/// at rest, the foot on the pedal, as a configure builds it — seeded with the current `seed`
+/// parameter, while sim time and `clock` go on (no node sees its clock jump). A protocol that
+/// runs several controllers from rest on the live stack uses it between runs; the reply comes
+/// once the sim thread has swapped the plant in.
 
 #include <atomic>
 #include <condition_variable>
@@ -59,6 +65,8 @@ class PlantSimNode : public core::Node {
     std::uint64_t clock_samples = 0;
     std::uint64_t commands_applied = 0;
     double backlog_s = 0;      ///< wall seconds behind schedule
+    double given_up_s = 0;     ///< wall seconds of delay not caught up (max_catch_up_s)
+    std::uint64_t slowdowns = 0;  ///< times delay was given up
     double speed_kmh = 0;      ///< truth
     double ankle_deg = 0;      ///< truth
     double accel_pedal = 0;    ///< APS 0..1
@@ -72,6 +80,9 @@ class PlantSimNode : public core::Node {
   void send_can_cycle();
   void publish_status_snapshot();
   void on_muscle_command(const ddc_msgs::msg::MuscleCommand& message);
+  ddc_srvs::srv::Trigger_Response on_reset(const ddc_srvs::srv::Trigger_Request& request);
+  /// Builds the fresh plant of a reset (sim thread while it runs, else the executor thread).
+  void apply_reset(std::uint64_t seed);
   void report_health();
   void stop_sim();
   void release();
@@ -91,6 +102,8 @@ class PlantSimNode : public core::Node {
   std::uint64_t clock_period_steps_ = 1;
   std::uint64_t state_period_steps_ = 1;
   double max_lag_s_ = 0;
+  double max_catch_up_s_ = 0;
+  std::uint64_t reported_slowdowns_ = 0;  // executor thread: slowdowns at the last health report
   std::uint32_t last_speed_seq_ = 0;
   bool applied_estop_ = false;
   SimStatus sim_;  // sim thread's running counters
@@ -98,6 +111,8 @@ class PlantSimNode : public core::Node {
   std::shared_ptr<core::Publisher<ddc_msgs::msg::MuscleState>> state_pub_;
   std::shared_ptr<core::Publisher<rosgraph_msgs::msg::Clock>> clock_pub_;
   std::shared_ptr<core::Subscription<ddc_msgs::msg::MuscleCommand>> command_sub_;
+  plant::PlantParams plant_params_;  // what configure built the plant from; a reset rebuilds it
+  std::shared_ptr<core::Service<ddc_srvs::srv::Trigger_Request, ddc_srvs::srv::Trigger_Response>> reset_srv_;
 
   // Set in activate, released in deactivate.
   std::unique_ptr<can::CanTransport> transport_;
@@ -116,6 +131,15 @@ class PlantSimNode : public core::Node {
   std::mutex command_mutex_;
   plant::PerMuscle pending_command_{};
   std::atomic<bool> command_pending_{false};
+
+  // Executor → sim thread: a pending reset and its seed; the sim thread counts resets done
+  // (all guarded by reset_mutex_; reset_done_ is notified after each).
+  std::mutex reset_mutex_;
+  std::condition_variable reset_done_;
+  std::optional<std::uint64_t> reset_seed_;
+  std::atomic<bool> reset_pending_{false};
+  std::uint64_t resets_done_ = 0;
+  double last_reset_sim_s_ = 0;
 
   // Sim thread → executor: the status snapshot.
   std::mutex status_mutex_;

@@ -7,6 +7,9 @@
 /// The pacer never drifts and never skips: at wall time w after an anchor (w0, n0) the
 /// simulation owes n0 + floor((w − w0) × factor / dt) steps in total. A machine that cannot keep
 /// up falls behind (the backlog grows) and catches up when it can; no step is ever dropped.
+/// limit_backlog() bounds how much it catches up: the rest of the delay is given up (the
+/// simulation then ran slower than the factor for a while), so a stalled simulation does not
+/// come back in a burst far faster than the factor that the processes on its clock cannot follow.
 
 #include <chrono>
 #include <cstdint>
@@ -48,6 +51,9 @@ class SimPacer {
   Nanos due_time(std::uint64_t step) const;
   /// How far behind schedule the simulation is at @p wall_now, in wall seconds (0 when on time).
   double backlog_s(Nanos wall_now, std::uint64_t steps_done) const;
+  /// When more than @p max_backlog_s (wall s, > 0) behind at @p wall_now, re-anchors so that
+  /// exactly @p max_backlog_s is owed. @return the wall seconds given up (0 when within it).
+  double limit_backlog(Nanos wall_now, std::uint64_t steps_done, double max_backlog_s);
 
   double dt_s() const { return dt_s_; }
   /// The step in whole nanoseconds: step n is at sim time n × dt_ns().
