@@ -86,6 +86,7 @@ set(DDC_COMPONENTS
   plant_sim
   dataset_recorder
   trainer
+  lifecycle_manager  # nav2's lifecycle manager: lifecycle_manager_core + lifecycle_manager
 )
 set(DDC_TOOLS
   ddcctl
@@ -107,6 +108,8 @@ add_subdirectory(idl)
 foreach(component IN LISTS DDC_COMPONENTS)
   add_subdirectory(components/${component})
 endforeach()
+# ddc_container: a component without a unit-test directory (its tests are integration tests).
+add_subdirectory(components/container)
 foreach(tool IN LISTS DDC_TOOLS)
   add_subdirectory(tools/${tool})
 endforeach()
@@ -121,6 +124,8 @@ if(DDC_BUILD_TESTS)
   add_subdirectory(test/integration/recorder_trainer)
   add_subdirectory(test/integration/controller)
   add_subdirectory(test/integration/stack)
+  add_subdirectory(test/integration/lifecycle_manager)
+  add_subdirectory(test/integration/container)
   add_subdirectory(test/e2e)
 endif()
 

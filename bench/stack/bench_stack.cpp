@@ -33,7 +33,14 @@
 //     ddc:0 is pid1; ddc:1 is DDC-Net (the paper's shape, trained here with ddcnet::train on a
 //     synthetic stream, loaded from model_file).
 //
-// Run: bench_stack [--benchmark_filter=...]. Domains 190–193, one per benchmark; the CAN UDP
+//   BM_SensorToCommandContainer/ddc:<0|1>
+//     The same, with vehicle_can_adapter and controller loaded (load_node, activate) into one
+//     ddc_container child process — one participant, the nodes' own executors — to compare
+//     with separate_process:1. The muscle_actuator_adapter is not loaded: it would publish
+//     musashi/joint_state, which this program publishes itself (step 1), and it is not on the
+//     frame → joint_command path.
+//
+// Run: bench_stack [--benchmark_filter=...]. Domains 190–195, one per benchmark; the CAN UDP
 // port comes from the OS.
 #include <benchmark/benchmark.h>
 
@@ -72,6 +79,7 @@
 #include "ddc/core/runtime/convert.hpp"
 #include "ddc/core/runtime/names.hpp"
 #include "ddc/core/runtime/pubsub.hpp"
+#include "ddc/core/runtime/service.hpp"
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/train.hpp"
 #include "ddc/vehicle_can_adapter/vehicle_can_adapter_node.hpp"
@@ -178,6 +186,7 @@ void write_model(const std::string& path) {
 struct StackOptions {
   bool ddc = false;
   bool separate = false;
+  bool container = false;  ///< both nodes in one ddc_container child (one participant)
   int domain = 0;
   std::uint16_t can_port = 0;
   std::string model_file;
@@ -300,6 +309,10 @@ class ChildProcess {
 class Stack {
  public:
   explicit Stack(const StackOptions& o) {
+    if (o.container) {
+      start_container(o);
+      return;
+    }
     if (o.separate) {
       const std::map<std::string, std::string> env = {
           {"ROS_DOMAIN_ID", std::to_string(o.domain)},
@@ -334,13 +347,14 @@ class Stack {
 
   /// Empty while every process runs, else what went wrong and the end of its output.
   std::string failure() {
-    for (auto* p : {adapter_process_.get(), controller_process_.get()}) {
+    for (auto* p : {adapter_process_.get(), controller_process_.get(), container_process_.get()}) {
       if (p != nullptr && p->exited()) return "a child process exited: " + p->tail();
     }
     return "";
   }
   /// The end of the child processes' output (empty in-process).
   std::string logs() const {
+    if (container_process_) return "container: " + container_process_->tail();
     if (!adapter_process_) return "";
     return "adapter: " + adapter_process_->tail() + " controller: " + controller_process_->tail();
   }
@@ -350,6 +364,31 @@ class Stack {
   std::shared_ptr<ddc::controller::ControllerNode> controller_;
   std::unique_ptr<ChildProcess> adapter_process_;
   std::unique_ptr<ChildProcess> controller_process_;
+  std::unique_ptr<ChildProcess> container_process_;
+
+  /// ddc_container, then both nodes loaded with the executables' arguments and activated.
+  void start_container(const StackOptions& o) {
+    const std::map<std::string, std::string> env = {{"ROS_DOMAIN_ID", std::to_string(o.domain)},
+                                                    {"FASTRTPS_DEFAULT_PROFILES_FILE", config("dds/udp_loopback.xml")}};
+    container_process_ = std::make_unique<ChildProcess>(DDC_CONTAINER_PATH, std::vector<std::string>{"--name", "bench_container"},
+                                                        env, (o.work_dir / "ddc_container.log").string());
+    const auto loader = core::Context::create(loopback(o.domain, "bench_loader"));
+    core::Client<ddc_srvs::srv::LoadNode_Request, ddc_srvs::srv::LoadNode_Response> client(
+        loader, "bench_container/_container/load_node");
+    const auto load = [&](const std::string& plugin, const std::string& name, const std::vector<std::string>& arguments) {
+      ddc_srvs::srv::LoadNode_Request request;
+      request.plugin_name(plugin);
+      request.node_name(name);
+      std::vector<rcl_interfaces::msg::Parameter> parameters;
+      for (const core::ParameterOverride& p : overrides_of(arguments, name)) parameters.push_back(core::to_msg(p.parameter));
+      request.parameters(parameters);
+      request.activate(true);
+      const auto reply = client.call(request, 60s);
+      if (!reply.success()) throw std::runtime_error("load_node " + plugin + ": " + reply.error_message());
+    };
+    load("ddc::vehicle_can_adapter::VehicleCanAdapterNode", "vehicle_can_adapter", adapter_arguments(o));
+    load("ddc::controller::ControllerNode", "controller", controller_arguments(o));
+  }
 };
 
 // --- this program's endpoints -------------------------------------------------------------------
@@ -570,11 +609,8 @@ const std::string& model_file() {
   return path;
 }
 
-void BM_SensorToCommand(benchmark::State& state) {
-  StackOptions o;
-  o.ddc = state.range(0) == 1;
-  o.separate = state.range(1) == 1;
-  o.domain = 190 + 2 * static_cast<int>(state.range(0)) + static_cast<int>(state.range(1));
+/// One run of the measurement described at the top of the file, for the layout in @p o.
+void measure(benchmark::State& state, StackOptions o) {
   o.can_port = free_udp_port();
   o.work_dir = work_dir().path();
   const double load = load_average_1m();
@@ -661,6 +697,29 @@ void BM_SensorToCommand(benchmark::State& state) {
   state.counters["unstepped"] = unstepped;
   state.counters["load1"] = load;
 }
+
+void BM_SensorToCommand(benchmark::State& state) {
+  StackOptions o;
+  o.ddc = state.range(0) == 1;
+  o.separate = state.range(1) == 1;
+  o.domain = 190 + 2 * static_cast<int>(state.range(0)) + static_cast<int>(state.range(1));
+  measure(state, o);
+}
+
+void BM_SensorToCommandContainer(benchmark::State& state) {
+  StackOptions o;
+  o.ddc = state.range(0) == 1;
+  o.container = true;
+  o.domain = 194 + static_cast<int>(state.range(0));
+  measure(state, o);
+}
+BENCHMARK(BM_SensorToCommandContainer)
+    ->ArgNames({"ddc"})
+    ->Args({0})
+    ->Args({1})
+    ->Iterations(kIterations)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SensorToCommand)
     ->ArgNames({"ddc", "separate_process"})
     ->Args({0, 0})

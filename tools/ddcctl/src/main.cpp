@@ -52,7 +52,16 @@ constexpr const char* kUsage = R"(usage: ddcctl [--timeout S] [--spin-time S] CO
   service call SERVICE TYPE [key:=value]  call a node service; TYPE ddc_srvs/srv/Trigger (e.g.
                                           controller/rearm, controller/e_stop), …/Record
                                           (command:=start|stop|split) or …/Train
-                                          (dataset_path:=P seed:=S epochs:=E)
+                                          (dataset_path:=P seed:=S epochs:=E) or …/ManageNodes
+                                          (command:=0..4 or startup|pause|resume|reset|shutdown)
+  component list [CONTAINER]              nodes loaded in every container (or in CONTAINER)
+  component load CONTAINER PLUGIN [--name N] [--namespace NS] [--params-file F]... [-p k:=v]... [--activate]
+                                          load a node into a ddc_container; prints its unique id
+  component unload CONTAINER ID           shut a loaded node down and unload it
+  component types CONTAINER               (not served: run `ddc_container --list-plugins`)
+  lifecycle-manager startup|pause|resume|reset|shutdown [MANAGER]
+                                          nav2's manage_nodes (MANAGER default lifecycle_manager)
+  lifecycle-manager is-active [MANAGER]   exit 0 when the managed system is active, else 1
 Options: --timeout S  bound on discovery and each request (default 10)
          --spin-time S  how long list commands collect discovery (default 2)
 Environment: ROS_DOMAIN_ID, FASTRTPS_DEFAULT_PROFILES_FILE
@@ -91,6 +100,7 @@ class Session {
     core::ContextOptions context_options;
     context_options.name = "ddcctl";
     context_options.discovery_listener = &graph_;
+    context_options.super_client = true;  // with ROS_DISCOVERY_SERVER: see every endpoint, not only matching ones
     context_ = core::Context::create(context_options);
   }
 
@@ -444,6 +454,15 @@ void expect_args(const std::vector<std::string>& a, std::size_t n, const char* w
   if (a.size() != n) throw UsageError(std::string("usage: ddcctl ") + what);
 }
 
+/// A ManageNodes command from its label or id (ddc_srvs ManageNodes_Request_Constants).
+std::uint8_t manage_command(const std::string& text) {
+  static const std::vector<std::string> kLabels = {"startup", "pause", "resume", "reset", "shutdown"};
+  for (std::size_t i = 0; i < kLabels.size(); ++i) {
+    if (text == kLabels[i] || text == std::to_string(i)) return static_cast<std::uint8_t>(i);
+  }
+  throw UsageError("manage_nodes command '" + text + "': expected startup, pause, resume, reset, shutdown or 0..4");
+}
+
 /// `service call`: the node services of ddc_srvs with their fields as key:=value arguments.
 int service_call(Session& s, const std::string& service, const std::string& type,
                  const std::vector<std::string>& args) {
@@ -502,8 +521,15 @@ int service_call(Session& s, const std::string& service, const std::string& type
     const auto r = s.call<srv::Train_Request, srv::Train_Response>(node, name, request);
     std::cout << "accepted: " << (r.accepted() ? "true" : "false") << "\nreason: '" << r.reason() << "'\n";
     ok = r.accepted();
+  } else if (type == "ddc_srvs/srv/ManageNodes" || type == "ManageNodes") {
+    srv::ManageNodes_Request request;
+    request.command(manage_command(take("command", "")));
+    no_leftovers();
+    const auto r = s.call<srv::ManageNodes_Request, srv::ManageNodes_Response>(node, name, request);
+    std::cout << "success: " << (r.success() ? "true" : "false") << "\nmessage: '" << r.message() << "'\n";
+    ok = r.success();
   } else {
-    throw UsageError("unknown service type '" + type + "' (ddc_srvs/srv/Trigger, Record or Train)");
+    throw UsageError("unknown service type '" + type + "' (ddc_srvs/srv/Trigger, Record, Train or ManageNodes)");
   }
   return ok ? 0 : 1;
 }
@@ -522,6 +548,91 @@ std::optional<std::string> take_flag(std::vector<std::string>& args, const std::
     return value;
   }
   return std::nullopt;
+}
+
+// --- component (ddc_container) -----------------------------------------------------------------
+
+/// Containers on the graph: servers of `<name>/_container/list_nodes`.
+std::vector<std::string> containers(Session& s) {
+  std::this_thread::sleep_for(s.spin_time());
+  std::set<std::string> found;
+  const std::string suffix = "/_container/list_nodes";
+  for (const Endpoint& e : s.graph().endpoints()) {
+    const core::RosName n = core::ros_name_of(e.topic);
+    if (e.writer && n.kind == core::TopicKind::Reply && n.name.ends_with(suffix)) {
+      found.insert(n.name.substr(0, n.name.size() - suffix.size()));
+    }
+  }
+  return {found.begin(), found.end()};
+}
+
+int component_list(Session& s, const std::optional<std::string>& container) {
+  const std::vector<std::string> names = container ? std::vector<std::string>{*container} : containers(s);
+  for (const std::string& c : names) {
+    const auto r = s.call<srv::ListNodes_Request, srv::ListNodes_Response>(c, "_container/list_nodes");
+    std::cout << c << '\n';
+    for (std::size_t i = 0; i < r.full_node_names().size(); ++i) {
+      std::cout << "  " << (i < r.unique_ids().size() ? r.unique_ids()[i] : 0) << "  " << r.full_node_names()[i];
+      if (i < r.plugin_names().size()) std::cout << "  (" << r.plugin_names()[i] << ")";
+      std::cout << '\n';
+    }
+  }
+  return 0;
+}
+
+int component_load(Session& s, const std::string& container, const std::string& plugin, std::vector<std::string> args) {
+  srv::LoadNode_Request request;
+  request.plugin_name(plugin);
+  if (auto n = take_flag(args, "--name", true)) request.node_name(*n);
+  if (auto n = take_flag(args, "--namespace", true)) request.node_namespace(*n);
+  request.activate(take_flag(args, "--activate", false).has_value());
+  std::vector<std::string> files;
+  while (auto f = take_flag(args, "--params-file", true)) files.push_back(*f);
+  request.parameter_files(files);
+  std::vector<rcl_interfaces::msg::Parameter> parameters;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if ((args[i] != "-p" && args[i] != "--param") || i + 1 == args.size()) {
+      throw UsageError("component load: unexpected argument '" + args[i] + "'");
+    }
+    const std::string& kv = args[++i];
+    const auto sep = kv.find(":=");
+    if (sep == std::string::npos || sep == 0) throw UsageError("-p " + kv + ": expected name:=value");
+    parameters.push_back(core::to_msg(core::Parameter{kv.substr(0, sep), core::parse_yaml_value(kv.substr(sep + 2))}));
+  }
+  request.parameters(parameters);
+  const auto r = s.call<srv::LoadNode_Request, srv::LoadNode_Response>(container, "_container/load_node", request);
+  if (!r.success()) throw Failure("failed to load component " + plugin + " into '" + container + "': " + r.error_message());
+  std::cout << "Loaded component " << r.unique_id() << " into '" << container << "' container node as '"
+            << r.full_node_name() << "'\n";
+  return 0;
+}
+
+int component_unload(Session& s, const std::string& container, const std::string& id_text) {
+  std::uint64_t id = 0;
+  const auto [end, ec] = std::from_chars(id_text.data(), id_text.data() + id_text.size(), id);
+  if (ec != std::errc() || end != id_text.data() + id_text.size()) throw UsageError("ID " + id_text + ": not a number");
+  srv::UnloadNode_Request request;
+  request.unique_id(id);
+  const auto r = s.call<srv::UnloadNode_Request, srv::UnloadNode_Response>(container, "_container/unload_node", request);
+  if (!r.success()) throw Failure("failed to unload component " + id_text + " from '" + container + "': " + r.error_message());
+  std::cout << "Unloaded component " << id << " from '" << container << "' container node\n";
+  return 0;
+}
+
+// --- lifecycle-manager -------------------------------------------------------------------------
+
+int lifecycle_manager(Session& s, const std::string& verb, const std::string& manager) {
+  if (verb == "is-active") {
+    const auto r = s.call<srv::Trigger_Request, srv::Trigger_Response>(manager, "is_active");
+    std::cout << (r.success() ? "active" : "not active") << (r.message().empty() ? "" : ": " + r.message()) << '\n';
+    return r.success() ? 0 : 1;
+  }
+  srv::ManageNodes_Request request;
+  request.command(manage_command(verb));
+  const auto r = s.call<srv::ManageNodes_Request, srv::ManageNodes_Response>(manager, "manage_nodes", request);
+  if (!r.success()) throw Failure(verb + " failed: " + r.message());
+  std::cout << r.message() << '\n';
+  return 0;
 }
 
 int run(Options options) {
@@ -604,6 +715,27 @@ int run(Options options) {
       expect_args(rest, 1, "lifecycle list NODE");
       return lifecycle_list(s, rest[0]);
     }
+  }
+  if (group == "component") {
+    Session s(options);
+    if (verb == "list") {
+      if (rest.size() > 1) throw UsageError("usage: ddcctl component list [CONTAINER]");
+      return component_list(s, rest.empty() ? std::nullopt : std::optional<std::string>(rest[0]));
+    }
+    if (verb == "load") {
+      if (rest.size() < 2) throw UsageError("usage: ddcctl component load CONTAINER PLUGIN [options]");
+      return component_load(s, rest[0], rest[1], std::vector<std::string>(rest.begin() + 2, rest.end()));
+    }
+    if (verb == "unload") {
+      expect_args(rest, 2, "component unload CONTAINER ID");
+      return component_unload(s, rest[0], rest[1]);
+    }
+  }
+  if (group == "lifecycle-manager") {
+    if (rest.size() > 1) throw UsageError("usage: ddcctl lifecycle-manager VERB [MANAGER]");
+    if (verb != "is-active") manage_command(verb);  // a bad verb is a usage error before any DDS
+    Session s(options);
+    return lifecycle_manager(s, verb, rest.empty() ? "lifecycle_manager" : rest[0]);
   }
   if (group == "service" && verb == "call") {
     if (rest.size() < 2) throw UsageError("usage: service call SERVICE TYPE [key:=value ...]");

@@ -1,0 +1,16 @@
+# The lifecycle manager against real node processes (talkers) over loopback DDS.
+add_executable(test_integration_lifecycle_manager
+  test_lifecycle_manager.cpp
+)
+target_include_directories(test_integration_lifecycle_manager PRIVATE ${CMAKE_SOURCE_DIR}/test/integration)
+target_link_libraries(test_integration_lifecycle_manager PRIVATE ddc_runtime GTest::gtest_main ddc_warnings)
+target_compile_definitions(test_integration_lifecycle_manager PRIVATE
+  DDC_TALKER_PATH="$<TARGET_FILE:ddc_example_talker>"
+  DDC_LIFECYCLE_MANAGER_PATH="$<TARGET_FILE:lifecycle_manager>"
+  DDC_DDCCTL_PATH="$<TARGET_FILE:ddcctl>"
+  DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml")
+add_dependencies(test_integration_lifecycle_manager ddc_example_talker lifecycle_manager ddcctl)
+gtest_discover_tests(test_integration_lifecycle_manager
+  TEST_PREFIX "integration.lifecycle_manager."
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 180)

@@ -1,0 +1,5 @@
+add_executable(test_lifecycle_manager_core
+  test_lifecycle_manager_core.cpp
+)
+target_link_libraries(test_lifecycle_manager_core PRIVATE lifecycle_manager_core GTest::gtest_main ddc_warnings)
+gtest_discover_tests(test_lifecycle_manager_core TEST_PREFIX "lifecycle_manager." DISCOVERY_TIMEOUT 60)
