@@ -86,6 +86,7 @@ set(DDC_COMPONENTS
   plant_sim
   dataset_recorder
   trainer
+  launch  # ROS 2 launch files: launch_core + ddc_launch
   lifecycle_manager  # nav2's lifecycle manager: lifecycle_manager_core + lifecycle_manager
 )
 set(DDC_TOOLS
@@ -126,6 +127,7 @@ if(DDC_BUILD_TESTS)
   add_subdirectory(test/integration/stack)
   add_subdirectory(test/integration/lifecycle_manager)
   add_subdirectory(test/integration/container)
+  add_subdirectory(test/integration/launch)
   add_subdirectory(test/e2e)
 endif()
 

@@ -1,0 +1,2 @@
+talker_b:
+  rate_hz: 2.0
