@@ -115,6 +115,20 @@ foreach(tool IN LISTS DDC_TOOLS)
   add_subdirectory(tools/${tool})
 endforeach()
 
+# `cmake --install` (docker/Dockerfile: prefix /opt/ddc): executables in bin/, parameter files
+# and launch files in share/ddc/, whose config/… paths resolve with share/ddc as working directory.
+set(DDC_INSTALLED_EXECUTABLES
+  plant_sim vehicle_can_adapter muscle_actuator_adapter controller dataset_recorder trainer
+  lifecycle_manager ddc_container ddc_launch
+  ddcctl ddc_train ddc_experiment ddc_stack_experiment ddc_can
+)
+foreach(executable IN LISTS DDC_INSTALLED_EXECUTABLES)
+  if(TARGET ${executable})  # entries of components/tools not in this build are skipped
+    install(TARGETS ${executable} RUNTIME DESTINATION bin)
+  endif()
+endforeach()
+install(DIRECTORY config bringup DESTINATION share/ddc)
+
 if(DDC_BUILD_TESTS)
   foreach(component IN LISTS DDC_COMPONENTS)
     add_subdirectory(test/unit/${component})
@@ -127,6 +141,8 @@ if(DDC_BUILD_TESTS)
   add_subdirectory(test/integration/stack)
   add_subdirectory(test/integration/lifecycle_manager)
   add_subdirectory(test/integration/container)
+  add_subdirectory(test/static)
+  add_subdirectory(test/integration/discovery)
   add_subdirectory(test/integration/launch)
   add_subdirectory(test/e2e)
 endif()
