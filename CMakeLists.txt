@@ -93,6 +93,7 @@ set(DDC_TOOLS
   ddcctl
   ddc_train
   ddc_experiment
+  ddc_stack_experiment
   ddc_can
 )
 set(DDC_BENCHES

@@ -9,3 +9,20 @@ target_compile_definitions(test_experiment PRIVATE
 target_link_libraries(test_experiment PRIVATE experiment_core yaml-cpp GTest::gtest_main ddc_warnings)
 add_dependencies(test_experiment ddc_experiment)
 gtest_discover_tests(test_experiment DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The launched stack (issue 11): ddc_launch bringup/sim.launch.yaml, driven by ddc_stack_experiment
+# and ddcctl from outside; kill -9 and the lifecycle manager's restore. Domains 21–22.
+add_executable(test_bringup
+  test_bringup.cpp
+)
+target_include_directories(test_bringup PRIVATE ${DDC_SOURCE_DIR}/test/integration)
+target_compile_definitions(test_bringup PRIVATE
+  DDC_SOURCE_DIR="${DDC_SOURCE_DIR}"
+  DDC_LAUNCH_BINARY="$<TARGET_FILE:ddc_launch>"
+  DDC_STACK_EXPERIMENT_BINARY="$<TARGET_FILE:ddc_stack_experiment>"
+  DDCCTL_BINARY="$<TARGET_FILE:ddcctl>"
+  DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml")
+target_link_libraries(test_bringup PRIVATE stack_experiment_core yaml-cpp GTest::gtest_main ddc_warnings)
+add_dependencies(test_bringup ddc_launch ddc_stack_experiment ddcctl lifecycle_manager plant_sim
+  vehicle_can_adapter muscle_actuator_adapter dataset_recorder trainer controller)
+gtest_discover_tests(test_bringup TEST_PREFIX "e2e." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 400)

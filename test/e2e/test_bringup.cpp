@@ -1,0 +1,328 @@
+// The stack as a user brings it up: `ddc_launch bringup/sim.launch.yaml real_time_factor:=10`
+// (every node its own process, the lifecycle manager bringing them up), driven from outside by
+// ddc_stack_experiment and ddcctl only through topics, parameters and services. Assertions are
+// on sim-time values, process ids and parameter values; wall time only bounds the waits.
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <sys/types.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ddc/control/metrics.hpp"
+#include "ddc/core/runtime/convert.hpp"
+#include "ddc/core/runtime/names.hpp"
+#include "ddc/core/runtime/pubsub.hpp"
+#include "ddc/stack_experiment/stack_client.hpp"
+#include "process.hpp"
+
+namespace ddc::bringup_test {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using stack_experiment::StackClient;
+
+// Domains 21–22 are this file's.
+constexpr int kProtocolDomain = 21;
+constexpr int kRespawnDomain = 22;
+constexpr double kRealTimeFactor = 10.0;
+constexpr double kContactDeg = 12.0;   // plant.yaml pedal.contact_deg: an ankle below it is off the pedal
+constexpr auto kBringUp = 60s;         // bounds only: a loaded 2-core machine starts slowly
+constexpr auto kShutdown = 30s;
+
+const std::vector<std::string> kNodes = {"plant_sim",        "vehicle_can_adapter", "muscle_actuator_adapter",
+                                         "dataset_recorder", "trainer",             "controller"};
+
+std::string source(const std::string& path) { return std::string(DDC_SOURCE_DIR) + "/" + path; }
+
+/// A scratch directory, removed at the end.
+class Scratch {
+ public:
+  explicit Scratch(const std::string& name) : path_(fs::temp_directory_path() / ("ddc_bringup_" + name + "_" + std::to_string(getpid()))) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~Scratch() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+bool alive(pid_t pid) { return kill(pid, 0) == 0; }
+
+template <class Predicate>
+bool eventually(Predicate done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(20ms);
+  }
+  return true;
+}
+
+/// `ddc_launch bringup/sim.launch.yaml` on its own domain, loopback-only DDS, its logs and data
+/// in a scratch directory.
+class LaunchedStack {
+ public:
+  LaunchedStack(int domain, const fs::path& scratch) : domain_(domain), scratch_(scratch) {
+    test::use_loopback_domain(domain);
+    // The parameter files name config/… relative to the project root, where a user starts the
+    // launcher; the children inherit this working directory.
+    fs::current_path(DDC_SOURCE_DIR);
+    launcher_ = std::make_unique<test::ChildProcess>(
+        "/usr/bin/env",
+        std::vector<std::string>{"DDC_LOG_DIR=" + (scratch / "log").string(), DDC_LAUNCH_BINARY,
+                                 source("bringup/sim.launch.yaml"),
+                                 "real_time_factor:=" + std::to_string(kRealTimeFactor),
+                                 "domain_id:=" + std::to_string(domain), "data_dir:=" + (scratch / "data").string()});
+  }
+  ~LaunchedStack() {
+    if (launcher_) {
+      launcher_->signal(SIGINT);
+      launcher_->wait(kShutdown);
+    }
+  }
+
+  /// SIGINT; the launcher's exit status and output.
+  test::Finished stop() {
+    launcher_->signal(SIGINT);
+    test::Finished f = launcher_->wait(kShutdown);
+    launcher_.reset();
+    return f;
+  }
+  std::string output() const { return launcher_ ? launcher_->output() : ""; }
+  pid_t pid() const { return launcher_->pid(); }
+
+ private:
+  int domain_;
+  fs::path scratch_;
+  std::unique_ptr<test::ChildProcess> launcher_;
+};
+
+/// The newest heartbeat of each node on `bond`: its pid and incarnation.
+class Bonds {
+ public:
+  explicit Bonds(std::shared_ptr<core::Context> context)
+      : sub_(std::move(context), core::dds_topic_name("bond"), core::qos::kSensor.with_depth(100),
+             [this](const ddc_msgs::msg::Heartbeat& h) {
+               std::lock_guard lock(mutex_);
+               latest_[h.node_name()] = h;
+             }) {}
+  std::optional<ddc_msgs::msg::Heartbeat> of(const std::string& node) const {
+    std::lock_guard lock(mutex_);
+    const auto it = latest_.find(node);
+    if (it == latest_.end()) return std::nullopt;
+    return it->second;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<std::string, ddc_msgs::msg::Heartbeat> latest_;
+  core::Subscription<ddc_msgs::msg::Heartbeat> sub_;
+};
+
+std::shared_ptr<core::Context> probe_context(int domain) {
+  core::ContextOptions o;
+  o.domain_id = domain;
+  o.name = "bringup_probe";
+  return core::Context::create(o);
+}
+
+// --- the protocol on the launched stack ------------------------------------------------------------
+
+// The design's topics (docs/architecture.md) that a running sim stack must show.
+const std::vector<std::string> kDesignTopics = {
+    "vehicle/state",    "musashi/joint_command", "musashi/joint_state", "musashi/muscle_command",
+    "musashi/muscle_state", "controller/target", "controller/status",   "trainer/model",
+    "trainer/progress", "recorder/status",       "clock",               "diagnostics",
+    "bond",             "parameter_events"};
+
+// The protocol shortened as the issue asks (60 s of exploration, 20 s runs at 5 km/h) on the
+// launched stack, for PID1 and the best DDC. Bounds, from the frames the stack recorded:
+// PID1 reaches and holds ±20 % within 10 s (in-process 3.2 s; the stack measured 3.4–5.3 s);
+// the best DDC holds ±30 % within 10 s — its limit cycle on the stack sits at the ±20 % edge at
+// 5 km/h (T_conv(20 %) 5.0 s in a 40 s run, 16.9 s in a 20 s one, measured), so a ±20 % bound
+// would test the noise, not the loop.
+constexpr double kRunS = 20.0;
+constexpr double kTargetKmh = 5.0;
+constexpr double kSettleBoundS = 10.0;
+
+/// T_conv(band) of a run from its <run>_frames.csv.
+std::optional<double> t_conv_of(const fs::path& frames, double band) {
+  std::vector<double> t, v;
+  std::ifstream in(frames);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::string a, b;
+    std::getline(row, a, ',');
+    std::getline(row, b, ',');
+    t.push_back(std::stod(a));
+    v.push_back(std::stod(b));
+  }
+  if (t.empty()) return std::nullopt;
+  return control::t_conv(t, v, kTargetKmh, band);
+}
+
+TEST(Bringup, SimLaunchRunsTheProtocolAndShowsEveryTopic) {
+  Scratch scratch("protocol");
+  LaunchedStack stack(kProtocolDomain, scratch.path());
+  const fs::path out = scratch.path() / "out";
+  const test::Finished experiment =
+      test::run(DDC_STACK_EXPERIMENT_BINARY,
+                {"--out", out.string(), "--exploration-s", "60", "--run-s", std::to_string(kRunS), "--targets",
+                 std::to_string(kTargetKmh), "--controllers", "pid1,ddc_best", "--no-plots", "--timeout", "60"},
+                300s);
+  ASSERT_EQ(experiment.exit_code, 0) << experiment.output << "\nlauncher:\n" << stack.output();
+  std::cout << experiment.output;
+
+  const YAML::Node rows = YAML::LoadFile((out / "results.json").string())["runs"];
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0]["controller"].as<std::string>(), "pid1");
+  EXPECT_EQ(rows[1]["controller"].as<std::string>(), "ddc_best");
+  const auto pid1 = t_conv_of(out / "pid1_5kmh_frames.csv", 0.2);
+  ASSERT_TRUE(pid1) << "PID1 never held ±20 % on the stack";
+  EXPECT_LE(*pid1, kSettleBoundS);
+  const auto ddc = t_conv_of(out / "ddc_best_5kmh_frames.csv", 0.3);
+  ASSERT_TRUE(ddc) << "the best DDC never held ±30 % on the stack";
+  EXPECT_LE(*ddc, kSettleBoundS);
+  // The in-process twin ran too, with the same seeds.
+  EXPECT_TRUE(fs::exists(out / "in_process/best/results.json"));
+
+  const test::Finished topics = test::run(DDCCTL_BINARY, {"topic", "list"}, 60s);
+  ASSERT_EQ(topics.exit_code, 0) << topics.output;
+  std::vector<std::string> listed;
+  std::istringstream lines(topics.output);
+  for (std::string line; std::getline(lines, line);) listed.push_back(line);
+  for (const std::string& t : kDesignTopics) {
+    EXPECT_NE(std::find(listed.begin(), listed.end(), t), listed.end()) << t << " missing from:\n" << topics.output;
+  }
+
+  const test::Finished launcher = stack.stop();
+  EXPECT_EQ(launcher.exit_code, 0) << launcher.output;
+  // One log file per node in the run's log directory.
+  std::vector<std::string> logs;
+  for (const auto& run : fs::directory_iterator(scratch.path() / "log")) {
+    if (!run.is_directory() || run.is_symlink()) continue;
+    for (const auto& f : fs::directory_iterator(run.path())) logs.push_back(f.path().filename().string());
+  }
+  for (const std::string& node : kNodes) {
+    EXPECT_NE(std::find(logs.begin(), logs.end(), node + ".log"), logs.end()) << "no " << node << ".log";
+  }
+}
+
+// --- kill -9 and the manager's restore ------------------------------------------------------------
+
+/// Kills @p node's process with SIGKILL (its pid from its heartbeat) and waits for the respawned
+/// one to be active again; returns the new pid.
+pid_t kill_and_wait_for_respawn(const std::string& node, Bonds& bonds, StackClient& client) {
+  const auto before = bonds.of(node);
+  EXPECT_TRUE(before) << "no heartbeat of " << node;
+  if (!before) return -1;
+  const auto old_pid = static_cast<pid_t>(before->pid());
+  EXPECT_EQ(kill(old_pid, SIGKILL), 0) << node << " pid " << old_pid;
+  EXPECT_TRUE(eventually([&] { return !alive(old_pid); }, 10s)) << node << " pid " << old_pid << " survived SIGKILL";
+  std::optional<ddc_msgs::msg::Heartbeat> after;
+  EXPECT_TRUE(eventually([&] {
+    after = bonds.of(node);
+    return after && after->incarnation() != before->incarnation();
+  }, kBringUp)) << node << " was not respawned";
+  if (!after) return -1;
+  EXPECT_NE(static_cast<pid_t>(after->pid()), old_pid);
+  EXPECT_TRUE(eventually([&] {
+    try {
+      return client.get_state(node) == core::State::Active;
+    } catch (const stack_experiment::StackError&) {
+      return false;
+    }
+  }, kBringUp)) << "the lifecycle manager did not bring the respawned " << node << " back to active";
+  return static_cast<pid_t>(after->pid());
+}
+
+double as_double(const core::ParameterValue& v) { return std::get<double>(v); }
+
+TEST(Bringup, KilledNodesAreRespawnedAndRestoredWithTheirRunTimeParameters) {
+  Scratch scratch("respawn");
+  LaunchedStack stack(kRespawnDomain, scratch.path());
+  auto context = probe_context(kRespawnDomain);
+  Bonds bonds(context);
+  StackClient client(context, kNodes, 10s);
+  ASSERT_NO_THROW(client.wait_all_active(kBringUp)) << stack.output();
+
+  // Run-time values the parameter files do not have.
+  client.set_parameters("controller", {{"target_kmh", 6.0}, {"mode", std::string("pid1")}});
+  client.set_parameters("muscle_actuator_adapter", {{"max_rate_dps", 55.0}});
+  client.trigger("controller/rearm");
+  const double armed_at = *client.sim_time_s();
+  ASSERT_TRUE(eventually([&] {
+    for (const auto& f : client.frames(armed_at, 1e9)) {
+      if (f.ankle_deg > kContactDeg + 3.0) return true;
+    }
+    return false;
+  }, kBringUp)) << "pid1 never pressed the pedal";
+
+  // The controller dies pressing: the pedal is released while it is gone (the muscle adapter's
+  // deadman, then the respawned controller, disarmed), and it comes back active with its
+  // run-time mode and target, but not armed.
+  const double killed_at = *client.sim_time_s();
+  const pid_t controller_pid = kill_and_wait_for_respawn("controller", bonds, client);
+  ASSERT_GT(controller_pid, 0);
+  EXPECT_EQ(std::get<std::string>(client.get_parameter("controller", "mode")), "pid1");
+  EXPECT_DOUBLE_EQ(as_double(client.get_parameter("controller", "target_kmh")), 6.0);
+  const double back_at = *client.sim_time_s();
+  ASSERT_NO_THROW(client.wait_sim_time(back_at + 2.0, 10s));
+  bool released = false;
+  for (const auto& f : client.frames(killed_at, 1e9)) released = released || f.ankle_deg < kContactDeg;
+  EXPECT_TRUE(released) << "the ankle stayed on the pedal after the controller died";
+  for (const auto& f : client.frames(back_at + 1.0, 1e9)) {
+    EXPECT_LT(f.ankle_deg, kContactDeg) << "pressed at sim time " << f.time_s << " without a re-arm";
+  }
+  EXPECT_EQ(client.diagnostic_value("controller", "armed"), "false");
+
+  // The muscle adapter dies: the controller (re-armed, pressing) sees joint_state go stale and
+  // releases; the adapter comes back with its run-time max_rate_dps.
+  client.trigger("controller/rearm");
+  const double rearmed_at = *client.sim_time_s();
+  ASSERT_TRUE(eventually([&] {
+    for (const auto& f : client.frames(rearmed_at, 1e9)) {
+      if (f.ankle_deg > kContactDeg + 3.0) return true;
+    }
+    return false;
+  }, kBringUp)) << "pid1 did not press again after the re-arm";
+  const pid_t adapter_pid = kill_and_wait_for_respawn("muscle_actuator_adapter", bonds, client);
+  ASSERT_GT(adapter_pid, 0);
+  EXPECT_DOUBLE_EQ(as_double(client.get_parameter("muscle_actuator_adapter", "max_rate_dps")), 55.0);
+  ASSERT_TRUE(eventually([&] { return client.diagnostic_value("controller", "armed") == "false"; }, 10s))
+      << "the controller did not disarm when joint_state stopped";
+
+  const test::Finished launcher = stack.stop();
+  EXPECT_EQ(launcher.exit_code, 0) << launcher.output;
+  // What the launcher and the manager said about it (for the reader of the test log).
+  std::istringstream said(launcher.output);
+  for (std::string line; std::getline(said, line);) {
+    if (line.find("respawn") != std::string::npos || line.find("restor") != std::string::npos ||
+        line.find("exited") != std::string::npos || line.find("silent") != std::string::npos) {
+      std::cout << line << "\n";
+    }
+  }
+  EXPECT_FALSE(alive(controller_pid)) << "the respawned controller outlived the launcher";
+  EXPECT_FALSE(alive(adapter_pid)) << "the respawned muscle adapter outlived the launcher";
+}
+
+}  // namespace
+}  // namespace ddc::bringup_test
