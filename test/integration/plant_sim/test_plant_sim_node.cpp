@@ -404,6 +404,43 @@ TEST(PlantSimNode, LogTransportWritesEveryCycleStampedWithSimTime) {
   std::filesystem::remove(log_path);
 }
 
+/// Configures and activates @p node once the probe's muscle_state reader and muscle_command
+/// writer are matched; returns the first muscle_state (the plant at rest), or nullopt after
+/// reporting what failed.
+std::optional<MuscleState> bring_up(PlantSimNode& node, Collector<MuscleState>& states,
+                                    core::Publisher<MuscleCommand>& commands) {
+  if (!node.trigger(core::Transition::Configure).succeeded()) {
+    ADD_FAILURE() << "configure failed";
+    return std::nullopt;
+  }
+  if (!states.wait_matched()) {
+    ADD_FAILURE() << "muscle_state not discovered within 10 s";
+    return std::nullopt;
+  }
+  if (!eventually([&] { return commands.matched_subscriptions() > 0; }, test::kDiscoveryTimeout)) {
+    ADD_FAILURE() << "muscle_command subscription not discovered within 10 s";
+    return std::nullopt;
+  }
+  if (!node.trigger(core::Transition::Activate).succeeded()) {
+    ADD_FAILURE() << "activate failed";
+    return std::nullopt;
+  }
+  auto first = states.wait_for([](const MuscleState&) { return true; });
+  if (!first) ADD_FAILURE() << "no muscle_state within 5 s";
+  return first;
+}
+
+/// Plantar flexion from @p rest: soleus and gastrocnemius wound 15 mm shorter, tibialis anterior
+/// paid out 12 mm (about 18° of ankle at their ~4.5 cm moment arms). Names in another order than
+/// the plant's: they are matched by name.
+MuscleCommand press_from(const MuscleState& rest) {
+  MuscleCommand press;
+  press.names({"gastrocnemius", "tibialis_anterior", "soleus"});
+  press.length_m({rest.length_m()[2] - 0.015, rest.length_m()[0] + 0.012, rest.length_m()[1] - 0.015});
+  press.max_tension_n({700.0, 700.0, 700.0});
+  return press;
+}
+
 TEST(PlantSimNode, PressingCommandRaisesTheAnkleAndTheSpeedAndTheEstopReleasesThePedal) {
   auto node_context = test::loopback_context(kPressDomain, "sim");
   auto probe_context = test::loopback_context(kPressDomain, "probe");
@@ -412,23 +449,10 @@ TEST(PlantSimNode, PressingCommandRaisesTheAnkleAndTheSpeedAndTheEstopReleasesTh
   core::Publisher<MuscleCommand> commands(probe_context, core::dds_topic_name("musashi/muscle_command"), core::qos::kCommand);
   ComsReceiver can_rx;
   auto node = make_sim(node_context, "sim_press", {param("udp.remote_port", std::int64_t{can_rx.port()})});
-  ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
-  ASSERT_TRUE(states.wait_matched()) << "muscle_state not discovered within 10 s";
-  ASSERT_TRUE(eventually([&] { return commands.matched_subscriptions() > 0; }, test::kDiscoveryTimeout))
-      << "muscle_command subscription not discovered within 10 s";
-  ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
-  const auto first = states.wait_for([](const MuscleState&) { return true; });
-  ASSERT_TRUE(first) << "no muscle_state within 5 s";
+  const auto first = bring_up(*node, states, commands);
+  ASSERT_TRUE(first);
   const double rest_deg = first->joint_encoder_deg();
-
-  // Plantar flexion: soleus and gastrocnemius wound 15 mm shorter, tibialis anterior paid out
-  // 12 mm (about 18° of ankle at their ~4.5 cm moment arms). Names in another order than the
-  // plant's: they are matched by name.
-  MuscleCommand press;
-  press.names({"gastrocnemius", "tibialis_anterior", "soleus"});
-  press.length_m({first->length_m()[2] - 0.015, first->length_m()[0] + 0.012, first->length_m()[1] - 0.015});
-  press.max_tension_n({700.0, 700.0, 700.0});
-  ASSERT_TRUE(commands.publish(press));
+  ASSERT_TRUE(commands.publish(press_from(*first)));
 
   const auto pressed = states.wait_for([&](const MuscleState& m) { return m.joint_encoder_deg() > rest_deg + 5.0; },
                                        kLongWait);
@@ -487,25 +511,19 @@ TEST(PlantSimNode, ResetGivesAFreshPlantAtRestWhileTheClockGoesOn) {
   ComsReceiver can_rx;
   auto node = make_sim(node_context, "sim_reset", {param("udp.remote_port", std::int64_t{can_rx.port()})});
   EXPECT_THROW(reset.call(TriggerRequest{}, 1s), core::ServiceError) << "an unconfigured plant_sim serves no reset";
-  ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
-  ASSERT_TRUE(states.wait_matched()) << "muscle_state not discovered within 10 s";
-  ASSERT_TRUE(eventually([&] { return commands.matched_subscriptions() > 0; }, test::kDiscoveryTimeout))
-      << "muscle_command subscription not discovered within 10 s";
-  ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
-  const auto first = states.wait_for([](const MuscleState&) { return true; });
-  ASSERT_TRUE(first) << "no muscle_state within 5 s";
+  const auto first = bring_up(*node, states, commands);
+  ASSERT_TRUE(first);
   const double rest_deg = first->joint_encoder_deg();
 
   // Press (as the pressing test does) until the car moves at more than 2 km/h.
-  MuscleCommand press;
-  press.names({"tibialis_anterior", "soleus", "gastrocnemius"});
-  press.length_m({first->length_m()[0] + 0.012, first->length_m()[1] - 0.015, first->length_m()[2] - 0.015});
-  press.max_tension_n({700.0, 700.0, 700.0});
+  const MuscleCommand press = press_from(*first);
   ASSERT_TRUE(commands.publish(press));
   ASSERT_TRUE(eventually([&] { return can_rx.last().speed_kmh > 2.0; }, kLongWait)) << "the car is not speeding up";
   // Stop pressing: hold the rest lengths, so that the fresh plant is not pressed again.
-  MuscleCommand hold = press;
+  MuscleCommand hold;
+  hold.names({"tibialis_anterior", "soleus", "gastrocnemius"});
   hold.length_m(first->length_m());
+  hold.max_tension_n({700.0, 700.0, 700.0});
   ASSERT_TRUE(commands.publish(hold));
   const double before_s = latest_clock(clock);
 
