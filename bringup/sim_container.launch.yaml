@@ -32,6 +32,10 @@ launch:
     default: "1"
     description: "plant sensor-noise seed"
 - arg:
+    name: can_port
+    default: "20000"
+    description: "UDP port of the CAN-over-UDP link from plant_sim to vehicle_can_adapter (cannelloni's default); one per stack on a host"
+- arg:
     name: clock_rate_hz
     default: "200.0"
     description: "`clock` samples per sim second; 200 (5 ms) resolves every timer of the stack (20 ms safety tick) at a fifth of the CPU of 1 kHz"
@@ -71,6 +75,8 @@ launch:
       value: "$(var clock_rate_hz)"
     - name: max_catch_up_s
       value: "0.02"
+    - name: udp.remote_port
+      value: "$(var can_port)"
 - node:
     exec: dataset_recorder
     name: dataset_recorder
@@ -116,6 +122,8 @@ launch:
           value: "true"
         - name: sim_timeout_scale
           value: "$(var real_time_factor)"
+        - name: udp.port
+          value: "$(var can_port)"
     - plugin: ddc::muscle_actuator_adapter::MuscleActuatorAdapterNode
       name: muscle_actuator_adapter
       param:

@@ -3,7 +3,7 @@
 #   docker compose -f docker/compose.yaml exec controller ddcctl topic list
 # The same executables, parameter files and overrides as the launch file (test/static checks that),
 # with the launch arguments as environment variables: REAL_TIME_FACTOR (10.0), SEED (1),
-# CLOCK_RATE_HZ (200.0), DDC_CONFIG (paper | best), ROS_DOMAIN_ID (0). What differs from the launch file, because the
+# CLOCK_RATE_HZ (200.0), CAN_PORT (20000), DDC_CONFIG (paper | best), ROS_DOMAIN_ID (0). What differs from the launch file, because the
 # nodes are on a bridge network instead of one host:
 # - discovery goes through a Fast DDS discovery server (the `discovery` service; Fast DDS resolves
 #   the host name in ROS_DISCOVERY_SERVER), and only over UDPv4: containers share no /dev/shm;
@@ -64,6 +64,8 @@ services:
       - udp.bind_host:=0.0.0.0
       - -p
       - udp.remote_host:=10.211.11.10
+      - -p
+      - udp.remote_port:=${CAN_PORT:-20000}
 
   vehicle_can_adapter:
     build: *ddc-build
@@ -83,6 +85,8 @@ services:
       - use_sim_time:=true
       - -p
       - sim_timeout_scale:=${REAL_TIME_FACTOR:-10.0}
+      - -p
+      - udp.port:=${CAN_PORT:-20000}
       - -p
       - udp.bind_host:=0.0.0.0
 

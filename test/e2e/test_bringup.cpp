@@ -88,7 +88,9 @@ class LaunchedStack {
         std::vector<std::string>{"DDC_LOG_DIR=" + (scratch / "log").string(), DDC_LAUNCH_BINARY,
                                  source("bringup/sim.launch.yaml"),
                                  "real_time_factor:=" + std::to_string(kRealTimeFactor),
-                                 "domain_id:=" + std::to_string(domain), "data_dir:=" + (scratch / "data").string()});
+                                 "domain_id:=" + std::to_string(domain), "data_dir:=" + (scratch / "data").string(),
+                                 // Below 7400 no domain's RTPS port lies (test_stack's rule), one per test.
+                                 "can_port:=" + std::to_string(7000 + domain)});
   }
   ~LaunchedStack() {
     if (launcher_) {
