@@ -1,14 +1,14 @@
 # components/container: ddc_container (rclcpp_components' component_container on this runtime).
-#   container_core — the plugin table (every node of components/*, explicitly) and the
+#   container_node — the plugin table (every node of components/*, explicitly) and the
 #                    ComponentContainer node; it links every node library.
 #   ddc_container  — the executable.
 
-add_library(container_core
+add_library(container_node
   src/component_container.cpp
   src/plugin_registry.cpp
 )
-target_include_directories(container_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(container_core
+target_include_directories(container_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(container_node
   PUBLIC ddc_runtime
   PRIVATE
     controller_node
@@ -23,4 +23,4 @@ target_link_libraries(container_core
 )
 
 add_executable(ddc_container src/main.cpp)
-target_link_libraries(ddc_container PRIVATE container_core ddc_warnings)
+target_link_libraries(ddc_container PRIVATE container_node ddc_warnings)

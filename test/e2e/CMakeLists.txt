@@ -15,14 +15,15 @@ gtest_discover_tests(test_experiment DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300
 add_executable(test_bringup
   test_bringup.cpp
 )
-target_include_directories(test_bringup PRIVATE ${DDC_SOURCE_DIR}/test/integration)
+target_include_directories(test_bringup PRIVATE ${DDC_SOURCE_DIR}/test/integration
+  ${DDC_SOURCE_DIR}/test/integration/adapters)
 target_compile_definitions(test_bringup PRIVATE
   DDC_SOURCE_DIR="${DDC_SOURCE_DIR}"
   DDC_LAUNCH_BINARY="$<TARGET_FILE:ddc_launch>"
   DDC_STACK_EXPERIMENT_BINARY="$<TARGET_FILE:ddc_stack_experiment>"
   DDCCTL_BINARY="$<TARGET_FILE:ddcctl>"
   DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml")
-target_link_libraries(test_bringup PRIVATE stack_experiment_core yaml-cpp GTest::gtest_main ddc_warnings)
+target_link_libraries(test_bringup PRIVATE stack_experiment_client yaml-cpp GTest::gtest_main ddc_warnings)
 add_dependencies(test_bringup ddc_launch ddc_stack_experiment ddcctl lifecycle_manager plant_sim
   vehicle_can_adapter muscle_actuator_adapter dataset_recorder trainer controller)
 gtest_discover_tests(test_bringup TEST_PREFIX "e2e." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 400)

@@ -26,6 +26,7 @@
 #include "ddc/core/runtime/names.hpp"
 #include "ddc/core/runtime/pubsub.hpp"
 #include "ddc/stack_experiment/stack_client.hpp"
+#include "adapter_test_util.hpp"
 #include "process.hpp"
 
 namespace ddc::bringup_test {
@@ -34,6 +35,8 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 using stack_experiment::StackClient;
+using test::eventually;
+using test::Scratch;
 
 // Domains 21–22 are this file's.
 constexpr int kProtocolDomain = 21;
@@ -48,31 +51,7 @@ const std::vector<std::string> kNodes = {"plant_sim",        "vehicle_can_adapte
 
 std::string source(const std::string& path) { return std::string(DDC_SOURCE_DIR) + "/" + path; }
 
-/// A scratch directory, removed at the end.
-class Scratch {
- public:
-  explicit Scratch(const std::string& name) : path_(fs::temp_directory_path() / ("ddc_bringup_" + name + "_" + std::to_string(getpid()))) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~Scratch() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
 bool alive(pid_t pid) { return kill(pid, 0) == 0; }
-
-template <class Predicate>
-bool eventually(Predicate done, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(20ms);
-  }
-  return true;
-}
 
 /// `ddc_launch bringup/sim.launch.yaml` on its own domain, loopback-only DDS, its logs and data
 /// in a scratch directory.
@@ -182,9 +161,9 @@ std::optional<double> t_conv_of(const fs::path& frames, double band) {
 }
 
 TEST(Bringup, SimLaunchRunsTheProtocolAndShowsEveryTopic) {
-  Scratch scratch("protocol");
-  LaunchedStack stack(kProtocolDomain, scratch.path());
-  const fs::path out = scratch.path() / "out";
+  Scratch scratch("ddc_bringup_protocol");
+  LaunchedStack stack(kProtocolDomain, fs::path(scratch.str()));
+  const fs::path out = fs::path(scratch.str()) / "out";
   const test::Finished experiment =
       test::run(DDC_STACK_EXPERIMENT_BINARY,
                 {"--out", out.string(), "--exploration-s", "60", "--run-s", std::to_string(kRunS), "--targets",
@@ -219,7 +198,7 @@ TEST(Bringup, SimLaunchRunsTheProtocolAndShowsEveryTopic) {
   EXPECT_EQ(launcher.exit_code, 0) << launcher.output;
   // One log file per node in the run's log directory.
   std::vector<std::string> logs;
-  for (const auto& run : fs::directory_iterator(scratch.path() / "log")) {
+  for (const auto& run : fs::directory_iterator(fs::path(scratch.str()) / "log")) {
     if (!run.is_directory() || run.is_symlink()) continue;
     for (const auto& f : fs::directory_iterator(run.path())) logs.push_back(f.path().filename().string());
   }
@@ -259,8 +238,8 @@ pid_t kill_and_wait_for_respawn(const std::string& node, Bonds& bonds, StackClie
 double as_double(const core::ParameterValue& v) { return std::get<double>(v); }
 
 TEST(Bringup, KilledNodesAreRespawnedAndRestoredWithTheirRunTimeParameters) {
-  Scratch scratch("respawn");
-  LaunchedStack stack(kRespawnDomain, scratch.path());
+  Scratch scratch("ddc_bringup_respawn");
+  LaunchedStack stack(kRespawnDomain, fs::path(scratch.str()));
   auto context = probe_context(kRespawnDomain);
   Bonds bonds(context);
   StackClient client(context, kNodes, 10s);

@@ -70,16 +70,6 @@ void write_stream(const std::string& path, const std::vector<ddcnet::StreamRow>&
   for (const ddcnet::StreamRow& row : rows) writer.append(row);
 }
 
-/// The 50 Hz samples behind the metrics and plots.
-void write_frames(const std::string& path, const Episode& episode) {
-  std::string text = "time_s,speed_kmh,joint_encoder_deg,command_deg\n";
-  for (std::size_t i = 0; i < episode.frame_time_s.size(); ++i) {
-    text += format_number(episode.frame_time_s[i]) + "," + format_number(episode.frame_speed_kmh[i]) +
-            "," + format_number(episode.frame_ankle_deg[i]) + "," +
-            format_number(episode.frame_command_deg[i]) + "\n";
-  }
-  write_file_atomically(path, text);
-}
 
 std::string describe_metrics(const RunMetrics& m, const std::vector<double>& bands) {
   std::string line;
@@ -183,6 +173,16 @@ std::uint64_t Seeds::tuning_plant(std::size_t index, std::size_t realisation) co
 
 std::string run_name(std::string_view controller, double target_kmh) {
   return std::string(controller) + "_" + format_number(target_kmh) + "kmh";
+}
+
+void write_frames(const std::string& path, const Episode& episode) {
+  std::string text = "time_s,speed_kmh,joint_encoder_deg,command_deg\n";
+  for (std::size_t i = 0; i < episode.frame_time_s.size(); ++i) {
+    text += format_number(episode.frame_time_s[i]) + "," + format_number(episode.frame_speed_kmh[i]) +
+            "," + format_number(episode.frame_ankle_deg[i]) + "," +
+            format_number(episode.frame_command_deg[i]) + "\n";
+  }
+  write_file_atomically(path, text);
 }
 
 RunMetrics compute_metrics(const Episode& episode, std::string controller, double target_kmh,

@@ -37,21 +37,8 @@ double wall_since(SteadyClock::time_point start) {
   return std::chrono::duration<double>(SteadyClock::now() - start).count();
 }
 
-/// The `controller` entries of a parameter file as parameters to set.
-std::vector<core::Parameter> controller_entries(const std::string& path) {
-  std::vector<core::Parameter> out;
-  for (core::ParameterOverride& o : core::load_parameter_file(path, "controller")) {
-    // A later entry for the same name wins (load order), as the node applies them.
-    auto same = std::find_if(out.begin(), out.end(), [&](const core::Parameter& p) { return p.name == o.parameter.name; });
-    if (same != out.end()) {
-      same->value = std::move(o.parameter.value);
-    } else {
-      out.push_back(std::move(o.parameter));
-    }
-  }
-  return out;
-}
-
+/// Sets @p name to @p value in @p params (replacing an earlier entry: the last one wins, as
+/// in the node's own load order).
 void put(std::vector<core::Parameter>& params, const std::string& name, core::ParameterValue value) {
   auto same = std::find_if(params.begin(), params.end(), [&](const core::Parameter& p) { return p.name == name; });
   if (same != params.end()) {
@@ -61,13 +48,25 @@ void put(std::vector<core::Parameter>& params, const std::string& name, core::Pa
   }
 }
 
+/// The `controller` entries of a parameter file as parameters to set.
+std::vector<core::Parameter> controller_entries(const std::string& path) {
+  std::vector<core::Parameter> out;
+  for (core::ParameterOverride& o : core::load_parameter_file(path, "controller")) {
+    put(out, o.parameter.name, std::move(o.parameter.value));
+  }
+  return out;
+}
+
 /// One DDC configuration of the protocol: its controller and trainer parameters and its
 /// exploration.
 struct Variant {
   std::string name;            ///< "paper" | "best"
-  std::string row;             ///< results row of its DDC: "ddc" | "ddc_best"
   ExperimentConfig config;     ///< experiment.yaml with the variant's overlay
   std::string overlay_path;
+
+  /// Whether row @p controller runs after this variant's training: the best DDC after its own,
+  /// every other row after the paper's.
+  bool owns(const std::string& controller) const { return (controller == "ddc_best") == (name == "best"); }
 };
 
 /// What one measured window gives: the run's Episode rebuilt from the topics, in the shape
@@ -89,17 +88,6 @@ experiment::Episode episode_from(const StackClient& stack, double t0_s, double d
     e.rows.push_back(row);
   }
   return e;
-}
-
-void write_frames(const std::string& path, const experiment::Episode& episode) {
-  std::string text = "time_s,speed_kmh,joint_encoder_deg,command_deg\n";
-  for (std::size_t i = 0; i < episode.frame_time_s.size(); ++i) {
-    text += experiment::format_number(episode.frame_time_s[i]) + "," +
-            experiment::format_number(episode.frame_speed_kmh[i]) + "," +
-            experiment::format_number(episode.frame_ankle_deg[i]) + "," +
-            experiment::format_number(episode.frame_command_deg[i]) + "\n";
-  }
-  experiment::write_file_atomically(path, text);
 }
 
 class Protocol {
@@ -156,7 +144,7 @@ class Protocol {
     stack_.set_parameters(o_.controller, {{"mode", std::string("idle")}});
     stack_.record(o_.recorder, "stop");
     const experiment::Episode e = episode_from(stack_, t0, x.exploration_duration_s);
-    write_frames(dir() + (v.name == "paper" ? "exploration_frames.csv" : "exploration_" + v.name + "_frames.csv"), e);
+    experiment::write_frames(dir() + (v.name == "paper" ? "exploration_frames.csv" : "exploration_" + v.name + "_frames.csv"), e);
     double lo = 0, hi = 0;
     if (!e.frame_speed_kmh.empty()) {
       const auto [a, b] = std::minmax_element(e.frame_speed_kmh.begin(), e.frame_speed_kmh.end());
@@ -212,7 +200,7 @@ class Protocol {
     if (e.frame_time_s.size() < 2) {
       throw StackError("run " + row + " at " + fixed(target_kmh, 1) + " km/h: no vehicle/state samples received");
     }
-    write_frames(dir() + experiment::run_name(row, target_kmh) + "_frames.csv", e);
+    experiment::write_frames(dir() + experiment::run_name(row, target_kmh) + "_frames.csv", e);
     StackRow r{experiment::compute_metrics(e, row, target_kmh, bands), std::nullopt, 0.0, "", 0.0};
     const std::vector<Tick> ticks = stack_.ticks(t0, t0 + duration_s);
     for (const Tick& t : ticks) r.mean_solve_time_us += t.solve_time_us;
@@ -280,9 +268,9 @@ StackResult run_stack_experiment(const StackProtocolOptions& options, const Prog
   std::vector<Variant> variants;
   const bool classic = wants(options.controllers, "pid1") || wants(options.controllers, "pid2") ||
                        wants(options.controllers, "ddc");
-  if (classic) variants.push_back(Variant{"paper", "ddc", load(options.paper_path), options.paper_path});
+  if (classic) variants.push_back(Variant{"paper", load(options.paper_path), options.paper_path});
   if (wants(options.controllers, "ddc_best")) {
-    variants.push_back(Variant{"best", "ddc_best", load(options.best_path), options.best_path});
+    variants.push_back(Variant{"best", load(options.best_path), options.best_path});
   }
   const ExperimentConfig& base = variants.front().config;
 
@@ -313,8 +301,7 @@ StackResult run_stack_experiment(const StackProtocolOptions& options, const Prog
     for (std::size_t i = 0; i < v.config.targets_kmh.size(); ++i) {
       const double target = v.config.targets_kmh[i];
       for (const std::string& c : options.controllers) {
-        const bool mine = v.name == "paper" ? c != "ddc_best" : c == "ddc_best";
-        if (!mine) continue;
+        if (!v.owns(c)) continue;
         const std::string mode = c == "ddc_best" ? "ddc" : c;
         StackRow row = protocol.run(c, mode, target, seeds.evaluation_plant(i), v.config.run_duration_s,
                                     v.config.bands, control_period_s);
@@ -340,8 +327,7 @@ StackResult run_stack_experiment(const StackProtocolOptions& options, const Prog
       std::filesystem::create_directories(out);
       const experiment::ExperimentResult reference = experiment::run_experiment(setup, out);
       for (StackRow& row : result.rows) {
-        const bool mine = v.name == "paper" ? row.stack.controller != "ddc_best" : row.stack.controller == "ddc_best";
-        if (!mine) continue;
+        if (!v.owns(row.stack.controller)) continue;
         const std::string name = row.stack.controller == "ddc_best" ? "ddc" : row.stack.controller;
         for (const experiment::RunRecord& r : reference.runs) {
           if (r.metrics.controller == name && r.metrics.target_kmh == row.stack.target_kmh) row.in_process = r.metrics;

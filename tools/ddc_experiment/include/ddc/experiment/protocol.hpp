@@ -75,6 +75,11 @@ struct ExperimentResult {
 
 /// Metrics of @p episode against its constant @p target_kmh on the 50 Hz speed frames; rms
 /// is taken after T_conv of the widest band.
+/// Writes @p episode's 50 Hz samples (time_s, speed_kmh, joint_encoder_deg, command_deg) to
+/// @p path atomically: the <run>_frames.csv behind the metrics and plots.
+/// @throws OutputError when it cannot be written.
+void write_frames(const std::string& path, const Episode& episode);
+
 RunMetrics compute_metrics(const Episode& episode, std::string controller, double target_kmh,
                            const std::vector<double>& bands);
 
