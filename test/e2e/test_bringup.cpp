@@ -273,11 +273,21 @@ TEST(Bringup, KilledNodesAreRespawnedAndRestoredWithTheirRunTimeParameters) {
   for (const auto& f : client.frames(back_at + 1.0, 1e9)) {
     EXPECT_LT(f.ankle_deg, kContactDeg) << "pressed at sim time " << f.time_s << " without a re-arm";
   }
-  EXPECT_EQ(client.diagnostic_value("controller", "armed"), "false");
+  // The newest diagnostic may still be the dead incarnation's until the new one reports.
+  EXPECT_TRUE(eventually([&] { return client.diagnostic_value("controller", "armed") == "false"; }, 10s))
+      << "the respawned controller is armed (armed = " << client.diagnostic_value("controller", "armed") << ")";
 
   // The muscle adapter dies: the controller (re-armed, pressing) sees joint_state go stale and
-  // releases; the adapter comes back with its run-time max_rate_dps.
-  client.trigger("controller/rearm");
+  // releases; the adapter comes back with its run-time max_rate_dps. The re-arm is refused
+  // until the respawned controller has fresh data (its subscriptions match after discovery).
+  ASSERT_TRUE(eventually([&] {
+    try {
+      client.trigger("controller/rearm");
+      return true;
+    } catch (const stack_experiment::StackError&) {
+      return false;
+    }
+  }, kBringUp)) << "the respawned controller never accepted a re-arm";
   const double rearmed_at = *client.sim_time_s();
   ASSERT_TRUE(eventually([&] {
     for (const auto& f : client.frames(rearmed_at, 1e9)) {
