@@ -1,6 +1,7 @@
 # Integration tests over loopback DDS (each test its own ROS_DOMAIN_ID). Later issues add files.
 add_executable(test_integration_core
   test_ddcctl_two_process.cpp
+  test_dispatch.cpp
   test_executor.cpp
   test_runtime_in_process.cpp
 )

@@ -167,7 +167,13 @@ TEST(DdcctlTwoProcess, ServerThatDisappearsMidRequestGivesABoundedError) {
   const Finished ready = ddcctl({"lifecycle", "get", "talker"});
   ASSERT_EQ(ready.exit_code, 0) << describe(ready);
   ChildProcess request(kDdcctl, {"--timeout", "40", "lifecycle", "set", "talker", "configure"});
-  std::this_thread::sleep_for(1s);  // let the request reach the server
+  // Killed once the request has reached it (it runs on_configure), however slow the machine.
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (talker.output().find("configure: simulated start-up") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_NE(talker.output().find("configure: simulated start-up"), std::string::npos) << talker.output();
   talker.signal(SIGKILL);
   const Finished f = request.wait(kChildTimeout);
   EXPECT_FALSE(f.timed_out) << describe(f);

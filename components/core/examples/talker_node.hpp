@@ -36,7 +36,10 @@ class Talker : public ddc::core::Node {
   }
 
   CallbackReturn on_configure(State) override {
-    std::this_thread::sleep_for(std::chrono::milliseconds(get<std::int64_t>("configure_delay_ms")));
+    if (const std::int64_t delay_ms = get<std::int64_t>("configure_delay_ms"); delay_ms > 0) {
+      log().info("configure: simulated start-up of " + std::to_string(delay_ms) + " ms");
+      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    }
     publisher_ = create_publisher<ddc_msgs::msg::Counter>(get<std::string>("topic"), ddc::core::qos::kCommand);
     count_ = 0;
     return CallbackReturn::Success;

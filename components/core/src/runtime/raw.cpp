@@ -5,6 +5,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include "ddc/core/runtime/dispatch.hpp"
 #include "ddc/core/runtime/names.hpp"
 #include "ddc/core/runtime/node.hpp"
 #include "ddc/types/registry.hpp"
@@ -121,43 +122,22 @@ bool RawPublisher::publish(std::span<const std::uint8_t> cdr) {
 // --- RawSubscription ------------------------------------------------------------------------
 
 struct RawSubscription::Core {
-  void drain() {
-    scheduled.store(false);  // before taking: data arriving during the loop schedules again
-    take_all();
-  }
-  void drain_exclusively() {
-    if (requests.fetch_add(1, std::memory_order_acq_rel) != 0) return;
-    std::uint32_t handled = 1;
-    try {
-      for (;;) {
-        take_all();
-        const std::uint32_t left = requests.fetch_sub(handled, std::memory_order_acq_rel) - handled;
-        if (left == 0) return;
-        handled = left;
-      }
-    } catch (...) {
-      requests.store(0, std::memory_order_release);
-      throw;
-    }
-  }
-  void take_all() {
+  /// The reader's next valid sample as a RawSample (false when none is left).
+  bool take(RawSample& sample) {
     fdds::SampleInfo info;
     detail::RawBuffer buffer;
     while (reader && reader->reader().take_next_sample(&buffer, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      sample.data.swap(buffer.bytes);
+      sample.data = std::move(buffer.bytes);
       sample.source_timestamp_ns = info.source_timestamp.to_ns();
       sample.reception_timestamp_ns = info.reception_timestamp.to_ns();
       sample.publication_guid = info.sample_identity.writer_guid();
       sample.sequence_number = info.sample_identity.sequence_number().to64long();
-      callback(sample);
-      buffer.bytes.swap(sample.data);  // keeps the capacity for the next sample
+      return true;
     }
+    return false;
   }
-  Callback callback;
-  RawSample sample;
-  std::atomic<bool> scheduled{false};
-  std::atomic<std::uint32_t> requests{0};
+  std::shared_ptr<detail::SampleDispatcher<RawSample>> dispatcher;
   std::optional<detail::ReaderEntity> reader;
 };
 
@@ -165,18 +145,13 @@ RawSubscription::RawSubscription(std::shared_ptr<Context> context, const std::st
                                  std::string_view type_name, const QosProfile& qos, Callback callback,
                                  Executor* executor)
     : type_name_(raw_dds_type_name(type_name)), core_(std::make_shared<Core>()) {
-  core_->callback = std::move(callback);
+  Core* core = core_.get();  // take() runs only inside the reader's notifications: core is alive
+  core_->dispatcher = std::make_shared<detail::SampleDispatcher<RawSample>>(
+      [core](RawSample& sample) { return core->take(sample); }, std::move(callback), executor,
+      Dispatch::Executor, static_cast<std::size_t>(qos.depth));
   std::weak_ptr<Core> weak = core_;
-  core_->reader.emplace(std::move(context), dds_topic, raw_type_support(type_name), qos, [weak, executor] {
-    auto core = weak.lock();
-    if (!core) return;
-    if (executor == nullptr) {
-      core->drain_exclusively();
-    } else if (!core->scheduled.exchange(true)) {
-      executor->post([weak] {
-        if (auto c = weak.lock()) c->drain();
-      });
-    }
+  core_->reader.emplace(std::move(context), dds_topic, raw_type_support(type_name), qos, [weak] {
+    if (auto c = weak.lock()) c->dispatcher->on_data();
   });
   core_->reader->start();
 }
@@ -189,6 +164,8 @@ RawSubscription::~RawSubscription() {
 int RawSubscription::matched_publishers() const { return core_->reader->matched(); }
 
 const std::string& RawSubscription::topic_name() const { return core_->reader->topic_name(); }
+
+std::uint64_t RawSubscription::dropped_samples() const { return core_->dispatcher->dropped(); }
 
 std::shared_ptr<RawSubscription> create_raw_subscription(Node& node, std::string_view topic,
                                                          std::string_view type_name, const QosProfile& qos,

@@ -113,6 +113,8 @@ class RawSubscription {
   int matched_publishers() const;
   const std::string& topic_name() const;
   const std::string& type_name() const { return type_name_; }
+  /// Samples dropped because the executor fell more than the QoS depth behind.
+  std::uint64_t dropped_samples() const;
 
  private:
   struct Core;
