@@ -1,6 +1,7 @@
 #include "ddc/core/runtime/context.hpp"
 
 #include <cstdlib>
+#include <mutex>
 #include <string>
 #include <typeinfo>
 
@@ -8,6 +9,8 @@
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/attributes/LibrarySettingsAttributes.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 
 namespace ddc::core {
 
@@ -102,6 +105,27 @@ eprosima::fastrtps::rtps::MemoryManagementPolicy_t history_memory_policy(const f
   return eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
 }
 
+namespace {
+/// Fast DDS 2.9.1's intra-process delivery of its builtin (discovery) traffic between two
+/// participants of one process can follow a reader proxy left dangling when one of them is
+/// deleted (a crash in intraprocess_gap; eProsima/Fast-DDS#5034, fixed in later releases), which
+/// a recorder's second participant or a test's several ones hit about once in a hundred
+/// tear-downs. Discovery between participants of one process therefore goes through the
+/// transport; user data keeps the direct intra-process path. A profiles file that turned
+/// intra-process delivery off entirely is left alone. Process-wide, set before any participant.
+void limit_intraprocess_delivery_to_user_data() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    using eprosima::fastrtps::IntraprocessDeliveryType;
+    using eprosima::fastrtps::xmlparser::XMLProfileManager;
+    eprosima::fastrtps::LibrarySettingsAttributes settings = XMLProfileManager::library_settings();
+    if (settings.intraprocess_delivery != IntraprocessDeliveryType::INTRAPROCESS_FULL) return;
+    settings.intraprocess_delivery = IntraprocessDeliveryType::INTRAPROCESS_USER_DATA_ONLY;
+    XMLProfileManager::library_settings(settings);
+  });
+}
+}  // namespace
+
 std::shared_ptr<Context> Context::create(ContextOptions options) {
   return std::shared_ptr<Context>(new Context(std::move(options)));
 }
@@ -111,6 +135,7 @@ Context::Context(ContextOptions options) : options_(std::move(options)) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   // Applies FASTRTPS_DEFAULT_PROFILES_FILE (e.g. config/dds/udp_loopback.xml) to the defaults.
   factory->load_profiles();
+  limit_intraprocess_delivery_to_user_data();
   fdds::DomainParticipantQos pqos = factory->get_default_participant_qos();
   pqos.name(options_.name);
   auto& discovery = pqos.wire_protocol().builtin.discovery_config;
