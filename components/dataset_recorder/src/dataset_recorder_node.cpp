@@ -86,6 +86,7 @@ DatasetRecorderNode::DatasetRecorderNode(std::shared_ptr<core::Context> context,
 DatasetRecorderNode::~DatasetRecorderNode() {
   stop();  // no callback may run while the members go
   stop_io();
+  close_recording_participant();
   release();
 }
 
@@ -177,7 +178,9 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_configure(State) {
     status_publisher_ = create_publisher<ddc_msgs::msg::RecorderStatus>("recorder/status", core::qos::kEvent);
     record_service_ = create_service<RecordRequest, RecordResponse>(
         "~/record", [this](const RecordRequest& r) { return on_record(r); });
+    open_recording_participant();
   } catch (const std::exception& e) {
+    close_recording_participant();
     release();
     log().error(std::string("configure failed: ") + e.what());
     set_transition_reason(e.what());
@@ -237,37 +240,10 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_activate(State) {
       on_write_failure(std::string("resume after a crash failed: ") + e.what());
     }
   }
-  Recorder* r = recorder_.get();
-  // Subscriptions live only while active: nothing is recorded (or remembered) otherwise.
-  try {
-    core::ContextOptions recording = context().options();
-    recording.name += "_recording";
-    recording.discovery_listener = discovery_listener_.get();
-    recording_context_ = core::Context::create(std::move(recording));
-    using namespace ddc_msgs::msg;
-    record_raw("vehicle/state", "ddc_msgs/msg/VehicleState", core::qos::kSensor,
-               typed<VehicleState>([r](std::int64_t now, const VehicleState& m) { r->on_vehicle_state(now, from_msg(m)); }));
-    record_raw("musashi/joint_state", "ddc_msgs/msg/JointState", core::qos::kSensor,
-               typed<JointState>([r](std::int64_t now, const JointState& m) { r->on_joint_state(now, from_msg(m)); }));
-    record_raw("musashi/joint_command", "ddc_msgs/msg/JointCommand", core::qos::kCommand,
-               typed<JointCommand>([r](std::int64_t now, const JointCommand& m) { r->on_joint_command(now, from_msg(m)); }));
-    record_raw("controller/target", "ddc_msgs/msg/ControllerTarget", core::qos::kCommand,
-               typed<ControllerTarget>(
-                   [r](std::int64_t now, const ControllerTarget& m) { r->on_controller_target(now, from_msg(m)); }));
-    record_raw("controller/status", "ddc_msgs/msg/ControllerStatus", core::qos::kSensor,
-               typed<ControllerStatus>(
-                   [r](std::int64_t now, const ControllerStatus& m) { r->on_controller_status(now, from_msg(m)); }));
-    if (write_mcap_) {
-      record_raw("clock", "rosgraph_msgs/msg/Clock", core::qos::kClock, nullptr);
-      record_raw("diagnostics", "diagnostic_msgs/msg/DiagnosticArray", core::qos::kEvent, nullptr);
-    }
-  } catch (const std::exception& e) {
-    stop_io();
-    stop_session();
-    log().error(std::string("activate failed: ") + e.what());
-    set_transition_reason(e.what());
-    return CallbackReturn::Failure;
-  }
+  // The readers exist since configure (discovered, matched): from here on their samples are
+  // written, with no discovery delay after the activate.
+  last_clock_ns_ = 0;
+  active_ = true;
   status_timer_ = create_timer(status_period_, [this] {
     recorder_->tick(now_ns());
     report("idle");  // diagnostics with the current counts, and recorder/status
@@ -284,6 +260,7 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_deactivate(State) {
 }
 
 DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_cleanup(State) {
+  close_recording_participant();
   release();
   return CallbackReturn::Success;
 }
@@ -291,6 +268,7 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_cleanup(State) {
 DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_shutdown(State) {
   stop_io();
   stop_session();
+  close_recording_participant();
   release();
   return CallbackReturn::Success;
 }
@@ -298,16 +276,47 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_shutdown(State) {
 DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_error(State) {
   stop_io();
   stop_session();
+  close_recording_participant();
   release();
   return CallbackReturn::Success;
 }
 
 void DatasetRecorderNode::stop_io() {
+  active_ = false;  // the readers stay (configured); what they take now is dropped
   status_timer_.reset();
+  last_clock_ns_ = 0;
+}
+
+void DatasetRecorderNode::open_recording_participant() {
+  core::ContextOptions recording = context().options();
+  recording.name += "_recording";
+  recording.discovery_listener = discovery_listener_.get();
+  recording_context_ = core::Context::create(std::move(recording));
+  Recorder* r = recorder_.get();
+  using namespace ddc_msgs::msg;
+  record_raw("vehicle/state", "ddc_msgs/msg/VehicleState", core::qos::kSensor,
+             typed<VehicleState>([r](std::int64_t now, const VehicleState& m) { r->on_vehicle_state(now, from_msg(m)); }));
+  record_raw("musashi/joint_state", "ddc_msgs/msg/JointState", core::qos::kSensor,
+             typed<JointState>([r](std::int64_t now, const JointState& m) { r->on_joint_state(now, from_msg(m)); }));
+  record_raw("musashi/joint_command", "ddc_msgs/msg/JointCommand", core::qos::kCommand,
+             typed<JointCommand>([r](std::int64_t now, const JointCommand& m) { r->on_joint_command(now, from_msg(m)); }));
+  record_raw("controller/target", "ddc_msgs/msg/ControllerTarget", core::qos::kCommand,
+             typed<ControllerTarget>(
+                 [r](std::int64_t now, const ControllerTarget& m) { r->on_controller_target(now, from_msg(m)); }));
+  record_raw("controller/status", "ddc_msgs/msg/ControllerStatus", core::qos::kSensor,
+             typed<ControllerStatus>(
+                 [r](std::int64_t now, const ControllerStatus& m) { r->on_controller_status(now, from_msg(m)); }));
+  if (write_mcap_) {
+    record_raw("clock", "rosgraph_msgs/msg/Clock", core::qos::kClock, nullptr);
+    record_raw("diagnostics", "diagnostic_msgs/msg/DiagnosticArray", core::qos::kEvent, nullptr);
+  }
+}
+
+void DatasetRecorderNode::close_recording_participant() {
+  active_ = false;
   raw_.clear();  // no callback after this; then the participant goes
   raw_topics_.clear();
   recording_context_.reset();
-  last_clock_ns_ = 0;
 }
 
 void DatasetRecorderNode::record_raw(const std::string& topic, std::string_view type, const core::QosProfile& qos,
@@ -331,6 +340,7 @@ void DatasetRecorderNode::record_raw(const std::string& topic, std::string_view 
   raw_[topic] = std::make_shared<core::RawSubscription>(
       recording_context_, core::dds_topic_name(topic), type, qos.with_depth(kRecordDepth),
       [this, described, is_clock, on_sample = std::move(on_sample)](const core::RawSample& s) {
+        if (!active_) return;  // configured or inactive: nothing is recorded, nor remembered
         const std::int64_t now = now_ns();
         if (is_clock) {
           // Sim time going back (a restart) records again at once.
@@ -344,8 +354,9 @@ void DatasetRecorderNode::record_raw(const std::string& topic, std::string_view 
 }
 
 void DatasetRecorderNode::on_writer_discovered(const std::string& dds_topic, const std::string& type_name) {
-  // DDS thread: no DDS calls here. The executor creates the reader (and drops the request when
-  // the node is no longer active by then).
+  // DDS thread: no DDS calls here. The executor creates the reader in any configured state, so
+  // a node found while this one is inactive is recorded from the next activate on (and drops
+  // the request when the participant is gone by then: cleaned up).
   const core::RosName name = core::ros_name_of(dds_topic);
   if (name.kind != core::TopicKind::Topic || name.name.size() <= kTransitionEventSuffix.size() ||
       name.name.compare(name.name.size() - kTransitionEventSuffix.size(), kTransitionEventSuffix.size(),

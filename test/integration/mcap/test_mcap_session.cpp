@@ -2,8 +2,14 @@
 // transition events, as raw CDR with their omgidl schemas; the same samples as the CSVs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 
 #include "ddc/core/runtime/raw.hpp"
 #include "ddc/dataset_recorder/files.hpp"
@@ -125,6 +131,132 @@ TEST(McapSession, CsvFalseWritesOnlyTheMcapAndMetadata) {
                                                            test::param("mcap", false)}});
   const auto r = both_off->trigger(core::Transition::Configure);
   EXPECT_FALSE(r.succeeded());
+}
+
+
+/// The topics of every reader that discovery reports (DDS thread).
+class ReaderTopics : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+  void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER) return;
+    std::lock_guard lock(mutex_);
+    topics_.insert(info.info.topicName().to_string());
+  }
+  bool has(const std::string& dds_topic) const {
+    std::lock_guard lock(mutex_);
+    return topics_.count(dds_topic) != 0;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::set<std::string> topics_;
+};
+
+/// The stamps [ns] of the joint_command rows of @p session_dir (column 1, sample_time_ns).
+std::vector<std::int64_t> command_stamps(const std::string& session_dir) {
+  std::vector<std::int64_t> out;
+  const fs::path csv = fs::path(session_dir) / "joint_command.csv";
+  if (!fs::exists(csv)) return out;
+  for (const auto& row : dataset_recorder::read_csv(csv.string()).rows) out.push_back(std::stoll(row[1]));
+  return out;
+}
+
+TEST(McapSession, ReadersLiveFromConfigureSoEachActivateRecordsFromItsFirstSample) {
+  // The recording participant and its readers are made at configure: a writer matches them while
+  // the recorder is inactive, nothing it sends then is recorded, and what it sends right after an
+  // activate is (no discovery after the activate). A `<node>/transition_event` found while
+  // inactive is recorded from the activate on. Cleanup removes the readers. Domain 55.
+  constexpr int kDomain = 55;
+  using namespace std::chrono_literals;
+  test::Scratch root("mcap_it_readers");
+  auto node = core::make_node<dataset_recorder::DatasetRecorderNode>(
+      test::loopback_context(kDomain, "recorder"),
+      core::NodeOptions{"dataset_recorder", {test::param("root_dir", root.str()), test::param("session_prefix", "r_")}});
+  ReaderTopics readers;
+  core::ContextOptions o;
+  o.domain_id = kDomain;
+  o.name = "feed";
+  o.transport = core::Transport::UdpLoopback;
+  o.discovery_listener = &readers;
+  auto feed = core::Context::create(o);
+  core::Publisher<ddc_msgs::msg::JointCommand> command(feed, core::dds_topic_name("musashi/joint_command"),
+                                                       core::qos::kCommand);
+  // A second reader of the commands: once it has a sample, the recorder's reader (same writer,
+  // same loopback) has had it offered too.
+  test::Collector<ddc_msgs::msg::JointCommand> seen(test::loopback_context(kDomain, "seen"), "musashi/joint_command",
+                                                    core::qos::kCommand);
+  const auto send = [&](std::int64_t stamp_ns) {
+    ddc_msgs::msg::JointCommand c;
+    c.stamp(core::to_time_msg(stamp_ns));
+    c.names({"ankle_pitch"});
+    c.position_deg({20.0});
+    command.publish(c);
+    std::this_thread::sleep_for(20ms);  // within the writer's history depth (10) even unacknowledged
+  };
+  const auto received = [&](std::int64_t stamp_ns) {
+    return seen.wait_for([&](const ddc_msgs::msg::JointCommand& c) { return core::from_time_msg(c.stamp()) == stamp_ns; })
+        .has_value();
+  };
+
+  ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
+  ASSERT_TRUE(test::eventually([&] { return command.matched_subscriptions() >= 2; }, test::kDiscoveryTimeout))
+      << "configured, the recorder has no joint_command reader";
+  auto other = core::make_node<core::Node>(test::loopback_context(kDomain, "early"), core::NodeOptions{"early_node", {}});
+  ASSERT_TRUE(test::eventually([&] { return readers.has(core::dds_topic_name("early_node/transition_event")); },
+                               test::kDiscoveryTimeout))
+      << "the inactive recorder does not read early_node/transition_event";
+  other->trigger(core::Transition::Configure);  // while the recorder is inactive: not recorded
+  for (std::int64_t k = 1; k <= 5; ++k) send(k);
+  ASSERT_TRUE(received(5));
+  std::this_thread::sleep_for(200ms);
+
+  // Each activate records from its first sample: sent at once, all of them are there.
+  std::vector<std::string> sessions;
+  for (std::int64_t cycle = 1; cycle <= 2; ++cycle) {
+    SCOPED_TRACE("activate " + std::to_string(cycle));
+    ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
+    std::string dir;
+    for (const auto& e : fs::directory_iterator(root.str())) {
+      if (e.is_directory() && std::find(sessions.begin(), sessions.end(), e.path().string()) == sessions.end()) {
+        dir = e.path().string();
+      }
+    }
+    ASSERT_FALSE(dir.empty()) << "no new session";
+    sessions.push_back(dir);
+    if (cycle == 1) other->trigger(core::Transition::Activate);
+    std::vector<std::int64_t> expected;
+    for (std::int64_t k = 1; k <= 5; ++k) {
+      expected.push_back(100 * cycle + k);
+      send(100 * cycle + k);
+    }
+    ASSERT_TRUE(received(100 * cycle + 5));
+    EXPECT_TRUE(test::eventually([&] { return command_stamps(dir).size() >= expected.size(); }, test::kDiscoveryTimeout));
+    ASSERT_TRUE(node->trigger(core::Transition::Deactivate).succeeded());
+    EXPECT_EQ(command_stamps(dir), expected) << "not every command sent right after the activate, or one sent "
+                                                "while inactive";
+    // Inactive again: what is sent now is not recorded (in the next session either).
+    for (std::int64_t k = 1; k <= 3; ++k) send(100 * cycle + 50 + k);
+    ASSERT_TRUE(received(100 * cycle + 53));
+    std::this_thread::sleep_for(200ms);
+  }
+
+  // early_node's transitions while the recorder was active: activate and its result only.
+  std::vector<std::string> transitions;
+  mcap::Reader reader(sessions[0] + "/session.mcap");
+  reader.read_messages([&](const mcap::Channel& c, const mcap::Message& m) {
+    if (c.topic != "early_node/transition_event") return;
+    ddc_msgs::msg::TransitionEventPubSubType t;
+    ddc_msgs::msg::TransitionEvent e;
+    ASSERT_TRUE(core::deserialize_raw(t, m.data, &e));
+    transitions.push_back(e.transition().label());
+  });
+  EXPECT_EQ(transitions, (std::vector<std::string>{"activate", "transition_success"}));
+
+  // Cleanup: the recording participant goes with its readers.
+  ASSERT_TRUE(node->trigger(core::Transition::Cleanup).succeeded());
+  EXPECT_TRUE(test::eventually([&] { return command.matched_subscriptions() == 1; }, test::kDiscoveryTimeout))
+      << "the recorder's joint_command reader outlived cleanup";
 }
 
 }  // namespace
