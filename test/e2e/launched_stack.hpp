@@ -1,7 +1,7 @@
 #pragma once
-// The launched stack for the fault suite (test_faults.cpp): `ddc_launch bringup/sim.launch.yaml`
-// on its own domain and CAN port, loopback-only DDS, logs and data in a scratch directory; the
-// heartbeats on `bond` (pid and incarnation of every node). The same launch as test_bringup.cpp.
+// The launched stack of the e2e tests (test_bringup.cpp, test_faults.cpp): `ddc_launch
+// bringup/sim.launch.yaml` on its own domain and CAN port, loopback-only DDS, logs and data in a
+// scratch directory; the heartbeats on `bond` (pid and incarnation of every node).
 #include <sys/types.h>
 
 #include <chrono>

@@ -27,6 +27,7 @@
 #include "ddc/core/runtime/pubsub.hpp"
 #include "ddc/stack_experiment/stack_client.hpp"
 #include "adapter_test_util.hpp"
+#include "launched_stack.hpp"
 #include "process.hpp"
 
 namespace ddc::bringup_test {
@@ -44,86 +45,12 @@ constexpr int kRespawnDomain = 22;
 constexpr double kRealTimeFactor = 10.0;
 constexpr double kContactDeg = 12.0;   // plant.yaml pedal.contact_deg: an ankle below it is off the pedal
 constexpr auto kBringUp = 60s;         // bounds only: a loaded 2-core machine starts slowly
-constexpr auto kShutdown = 30s;
-
-const std::vector<std::string> kNodes = {"plant_sim",        "vehicle_can_adapter", "muscle_actuator_adapter",
-                                         "dataset_recorder", "trainer",             "controller"};
-
-std::string source(const std::string& path) { return std::string(DDC_SOURCE_DIR) + "/" + path; }
 
 bool alive(pid_t pid) { return kill(pid, 0) == 0; }
 
-/// `ddc_launch bringup/sim.launch.yaml` on its own domain, loopback-only DDS, its logs and data
-/// in a scratch directory.
-class LaunchedStack {
- public:
-  LaunchedStack(int domain, const fs::path& scratch) : domain_(domain), scratch_(scratch) {
-    test::use_loopback_domain(domain);
-    // The parameter files name config/… relative to the project root, where a user starts the
-    // launcher; the children inherit this working directory.
-    fs::current_path(DDC_SOURCE_DIR);
-    launcher_ = std::make_unique<test::ChildProcess>(
-        "/usr/bin/env",
-        std::vector<std::string>{"DDC_LOG_DIR=" + (scratch / "log").string(), DDC_LAUNCH_BINARY,
-                                 source("bringup/sim.launch.yaml"),
-                                 "real_time_factor:=" + std::to_string(kRealTimeFactor),
-                                 "domain_id:=" + std::to_string(domain), "data_dir:=" + (scratch / "data").string(),
-                                 // Below 7400 no domain's RTPS port lies (test_stack's rule), one per test.
-                                 "can_port:=" + std::to_string(7000 + domain),
-                                 // and one WebSocket port for foxglove_bridge.
-                                 "foxglove_port:=" + std::to_string(8765 + domain)});
-  }
-  ~LaunchedStack() {
-    if (launcher_) {
-      launcher_->signal(SIGINT);
-      launcher_->wait(kShutdown);
-    }
-  }
-
-  /// SIGINT; the launcher's exit status and output.
-  test::Finished stop() {
-    launcher_->signal(SIGINT);
-    test::Finished f = launcher_->wait(kShutdown);
-    launcher_.reset();
-    return f;
-  }
-  std::string output() const { return launcher_ ? launcher_->output() : ""; }
-  pid_t pid() const { return launcher_->pid(); }
-
- private:
-  int domain_;
-  fs::path scratch_;
-  std::unique_ptr<test::ChildProcess> launcher_;
-};
-
-/// The newest heartbeat of each node on `bond`: its pid and incarnation.
-class Bonds {
- public:
-  explicit Bonds(std::shared_ptr<core::Context> context)
-      : sub_(std::move(context), core::dds_topic_name("bond"), core::qos::kSensor.with_depth(100),
-             [this](const ddc_msgs::msg::Heartbeat& h) {
-               std::lock_guard lock(mutex_);
-               latest_[h.node_name()] = h;
-             }) {}
-  std::optional<ddc_msgs::msg::Heartbeat> of(const std::string& node) const {
-    std::lock_guard lock(mutex_);
-    const auto it = latest_.find(node);
-    if (it == latest_.end()) return std::nullopt;
-    return it->second;
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::map<std::string, ddc_msgs::msg::Heartbeat> latest_;
-  core::Subscription<ddc_msgs::msg::Heartbeat> sub_;
-};
-
-std::shared_ptr<core::Context> probe_context(int domain) {
-  core::ContextOptions o;
-  o.domain_id = domain;
-  o.name = "bringup_probe";
-  return core::Context::create(o);
-}
+using e2e::Bonds;
+using e2e::LaunchedStack;
+const std::vector<std::string>& kNodes = e2e::kStackNodes;
 
 // --- the protocol on the launched stack ------------------------------------------------------------
 
@@ -164,7 +91,7 @@ std::optional<double> t_conv_of(const fs::path& frames, double band) {
 
 TEST(Bringup, SimLaunchRunsTheProtocolAndShowsEveryTopic) {
   Scratch scratch("ddc_bringup_protocol");
-  LaunchedStack stack(kProtocolDomain, fs::path(scratch.str()));
+  LaunchedStack stack(kProtocolDomain, fs::path(scratch.str()), kRealTimeFactor);
   const fs::path out = fs::path(scratch.str()) / "out";
   const test::Finished experiment =
       test::run(DDC_STACK_EXPERIMENT_BINARY,
@@ -241,8 +168,8 @@ double as_double(const core::ParameterValue& v) { return std::get<double>(v); }
 
 TEST(Bringup, KilledNodesAreRespawnedAndRestoredWithTheirRunTimeParameters) {
   Scratch scratch("ddc_bringup_respawn");
-  LaunchedStack stack(kRespawnDomain, fs::path(scratch.str()));
-  auto context = probe_context(kRespawnDomain);
+  LaunchedStack stack(kRespawnDomain, fs::path(scratch.str()), kRealTimeFactor);
+  auto context = e2e::probe_context(kRespawnDomain, "bringup_probe");
   Bonds bonds(context);
   StackClient client(context, kNodes, 10s);
   ASSERT_NO_THROW(client.wait_all_active(kBringUp)) << stack.output();
