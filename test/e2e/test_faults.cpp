@@ -247,23 +247,33 @@ void expect_no_crash(const std::map<std::string, std::string>& before, const Bon
   }
 }
 
+/// Waits for every node of @p rig to be active and to beat on `bond`, then sets the controller to
+/// PID1 at the target speed. @returns "" when the stack is up, else what failed (with the
+/// launcher's output).
+std::string bring_up(Rig& rig) {
+  try {
+    rig.client.wait_all_active(kBringUp);
+  } catch (const StackError& e) {
+    return e.what() + std::string("\nlauncher:\n") + rig.stack.output();
+  }
+  eventually([&] { return rig.bonds.incarnations().size() >= e2e::kStackNodes.size(); }, kReact);
+  rig.set("controller", {{"mode", std::string("pid1")}, {"target_kmh", kTargetKmh}});
+  return "";
+}
+
 // --- signal faults: one stack, every fault recovered before the next -------------------------------
+
+const std::vector<core::Parameter> kCanOk = {{"fault.can", std::string("none")}};
 
 class SignalFaults : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     rig_ = new Rig(kSignalDomain, "ddc_faults_signals");
-    try {
-      rig_->client.wait_all_active(kBringUp);
-    } catch (const StackError& e) {
-      setup_error_ = e.what() + std::string("\nlauncher:\n") + rig_->stack.output();
-      return;
-    }
-    eventually([] { return rig_->bonds.incarnations().size() >= e2e::kStackNodes.size(); }, kReact);
+    setup_error_ = bring_up(*rig_);
+    if (!setup_error_.empty()) return;
     // The whole suite records: the data-loss bound is checked over the session at the end.
     session_ = rig_->client.record("dataset_recorder", "start");
     session_start_states_ = rig_->watch.vehicle_states();
-    rig_->set("controller", {{"mode", std::string("pid1")}, {"target_kmh", kTargetKmh}});
   }
   static void TearDownTestSuite() {
     delete rig_;
@@ -299,6 +309,19 @@ class SignalFaults : public ::testing::Test {
     EXPECT_TRUE(r.rearm_and_press()) << "no recovery after the fault cleared";
   }
 
+  /// A CAN fault (plant_sim `fault.can` = @p fault) that vehicle_can_adapter drops and counts in
+  /// its diagnostic @p counter: the count rises, vehicle/state turns invalid, the pedal is
+  /// released until the fault clears.
+  void counted_can_fault(const std::string& fault, const std::string& counter) {
+    Rig& r = *rig_;
+    const double before = r.diag_number("vehicle_can_adapter", counter);
+    released_until_cleared({{"fault.can", fault}}, kCanOk, "vehicle_state", [&] {
+      EXPECT_TRUE(eventually([&] { return r.diag_number("vehicle_can_adapter", counter) > before + 10; }, kReact))
+          << counter << " " << r.diag("vehicle_can_adapter", counter);
+      EXPECT_TRUE(eventually([&] { return r.diag("vehicle_can_adapter", "valid") == "false"; }, kReact));
+    });
+  }
+
   static Rig* rig_;
   static std::string setup_error_;
   static std::string session_;
@@ -309,8 +332,6 @@ Rig* SignalFaults::rig_ = nullptr;
 std::string SignalFaults::setup_error_;
 std::string SignalFaults::session_;
 std::uint64_t SignalFaults::session_start_states_ = 0;
-
-const std::vector<core::Parameter> kCanOk = {{"fault.can", std::string("none")}};
 
 TEST_F(SignalFaults, CanFramesStop) {
   Rig& r = *rig_;
@@ -323,25 +344,9 @@ TEST_F(SignalFaults, CanFramesStop) {
   EXPECT_TRUE(eventually([&] { return r.diag("vehicle_can_adapter", "valid") == "true"; }, kReact));
 }
 
-TEST_F(SignalFaults, BadChecksums) {
-  Rig& r = *rig_;
-  const double before = r.diag_number("vehicle_can_adapter", "checksum_errors");
-  released_until_cleared({{"fault.can", std::string("bad_checksum")}}, kCanOk, "vehicle_state", [&] {
-    EXPECT_TRUE(eventually([&] { return r.diag_number("vehicle_can_adapter", "checksum_errors") > before + 10; }, kReact))
-        << "checksum_errors " << r.diag("vehicle_can_adapter", "checksum_errors");
-    EXPECT_TRUE(eventually([&] { return r.diag("vehicle_can_adapter", "valid") == "false"; }, kReact));
-  });
-}
+TEST_F(SignalFaults, BadChecksums) { counted_can_fault("bad_checksum", "checksum_errors"); }
 
-TEST_F(SignalFaults, FrozenRollingCounters) {
-  Rig& r = *rig_;
-  const double before = r.diag_number("vehicle_can_adapter", "counter_errors");
-  released_until_cleared({{"fault.can", std::string("frozen_counter")}}, kCanOk, "vehicle_state", [&] {
-    EXPECT_TRUE(eventually([&] { return r.diag_number("vehicle_can_adapter", "counter_errors") > before + 10; }, kReact))
-        << "counter_errors " << r.diag("vehicle_can_adapter", "counter_errors");
-    EXPECT_TRUE(eventually([&] { return r.diag("vehicle_can_adapter", "valid") == "false"; }, kReact));
-  });
-}
+TEST_F(SignalFaults, FrozenRollingCounters) { counted_can_fault("frozen_counter", "counter_errors"); }
 
 TEST_F(SignalFaults, SpeedAboveTheGovernor) {
   Rig& r = *rig_;
@@ -655,14 +660,8 @@ class KillFaults : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     rig_ = new Rig(kKillDomain, "ddc_faults_kill");
-    try {
-      rig_->client.wait_all_active(kBringUp);
-    } catch (const StackError& e) {
-      setup_error_ = e.what() + std::string("\nlauncher:\n") + rig_->stack.output();
-      return;
-    }
-    eventually([] { return rig_->bonds.incarnations().size() >= e2e::kStackNodes.size(); }, kReact);
-    rig_->set("controller", {{"mode", std::string("pid1")}, {"target_kmh", kTargetKmh}});
+    setup_error_ = bring_up(*rig_);
+    if (!setup_error_.empty()) return;
     rig_->set("muscle_actuator_adapter", {{"max_rate_dps", 58.0}});
     session_ = rig_->client.record("dataset_recorder", "start");
   }
@@ -743,7 +742,7 @@ TEST_F(KillFaults, RecorderKilledWhileRecordingResumesInANewSession) {
     return !resumed.empty() && resumed != session_;
   }, kReact)) << "the respawned recorder did not resume recording: " << r.diag("dataset_recorder", "message");
   EXPECT_EQ(r.diag("dataset_recorder", "resumed_from"), session_);
-  // The respawned recorder records through a participant it creates at activate (session.mcap's
+  // The respawned recorder records through a participant it creates at configure (session.mcap's
   // raw readers): its first rows come once that participant has discovered the writers.
   EXPECT_TRUE(eventually([&] { return read_rows(resumed + "/vehicle_state.csv").rows.size() > 10u; }, kReact))
       << "the resumed session records nothing";
@@ -830,12 +829,7 @@ class DiskFull : public ::testing::Test {
       datasets_ = datasets.string();
     });
     if (!skip_.empty()) return;
-    try {
-      rig_->client.wait_all_active(kBringUp);
-    } catch (const StackError& e) {
-      setup_error_ = e.what() + std::string("\nlauncher:\n") + rig_->stack.output();
-    }
-    rig_->set("controller", {{"mode", std::string("pid1")}, {"target_kmh", kTargetKmh}});
+    setup_error_ = bring_up(*rig_);
   }
   static void TearDownTestSuite() {
     if (rig_ && skip_.empty()) rig_->stack.stop();

@@ -86,12 +86,6 @@ TEST(DbcQuirkExtendedId, DecodesTheFrameOnItsExtendedId) {
   EXPECT_DOUBLE_EQ(*d.get("DOOR"), 1.0);
 }
 
-TEST(DbcQuirkExtendedId, IsTheElevenBitErrorInStrictMode) {
-  EXPECT_EQ(strict_error(kExtendedId),
-            at(kExtendedId, 7,
-               "BO_ NO_FLAG: id 274923520 exceeds the 11-bit range (extended ids carry bit 31, 0x80000000)"));
-}
-
 TEST(DbcQuirkDigitName, ReadsNamesThatStartWithADigitWhereverTheyAppear) {
   const DbcDatabase db = load_quirks(kDigitName);
   EXPECT_EQ(kinds(db), std::vector<DbcWarningKind>(5, DbcWarningKind::kNameStartsWithDigit));
@@ -105,10 +99,6 @@ TEST(DbcQuirkDigitName, ReadsNamesThatStartWithADigitWhereverTheyAppear) {
   EXPECT_EQ(counter->start_bit, 35);
   EXPECT_EQ(counter->comment, "rolling counter");  // CM_ and VAL_ refer to it by the same name
   EXPECT_EQ(counter->value_descriptions.at(0), "zero");
-}
-
-TEST(DbcQuirkDigitName, IsAMalformedNumberInStrictMode) {
-  EXPECT_EQ(strict_error(kDigitName), at(kDigitName, 4, "malformed number '2017_...'"));
 }
 
 TEST(DbcQuirkSignalFit, DropsMotorolaAndIntelSignalsThatRunPastTheMessage) {
@@ -126,13 +116,6 @@ TEST(DbcQuirkSignalFit, DropsMotorolaAndIntelSignalsThatRunPastTheMessage) {
   EXPECT_EQ(db.warnings.size(), 2U);
 }
 
-TEST(DbcQuirkSignalFit, IsTheFitErrorInStrictMode) {
-  EXPECT_EQ(strict_error(kSignalFit),
-            at(kSignalFit, 6,
-               "SG_ NEW_SIGNAL_4: 30 bits from start bit 55 (Motorola) do not fit in message 'CAM_KEEP_ALIVE_1' "
-               "of 8 bytes"));
-}
-
 TEST(DbcQuirkMissingSemicolon, EndsTheStatementWhereTheNextSectionStarts) {
   const DbcDatabase db = load_quirks(kMissingSemicolon);
   EXPECT_EQ(kinds(db), std::vector<DbcWarningKind>(3, DbcWarningKind::kMissingSemicolon));
@@ -142,10 +125,6 @@ TEST(DbcQuirkMissingSemicolon, EndsTheStatementWhereTheNextSectionStarts) {
   EXPECT_EQ(message_names(db), (std::vector<std::string>{"TRACK_A_0", "CLUSTER_F"}));
   EXPECT_EQ(db.find_message("CLUSTER_F")->find_signal("LONG_DIST")->value_descriptions.at(1), "near");
   EXPECT_EQ(db.find_message("TRACK_A_0")->find_signal("LONG_DIST")->value_descriptions.at(1), "near");
-}
-
-TEST(DbcQuirkMissingSemicolon, IsTheExpectedSemicolonErrorInStrictMode) {
-  EXPECT_EQ(strict_error(kMissingSemicolon), at(kMissingSemicolon, 8, "CM_: expected ';', got 'BO_'"));
 }
 
 TEST(DbcQuirkInvalidMessage, DropsAMessageWithAnImpossibleIdOrLengthAndItsSignals) {
@@ -160,12 +139,6 @@ TEST(DbcQuirkInvalidMessage, DropsAMessageWithAnImpossibleIdOrLengthAndItsSignal
   EXPECT_EQ(db.warnings[1].dropped_signals, 1U);
   EXPECT_EQ(message_names(db), (std::vector<std::string>{"KEPT"}));
   EXPECT_EQ(signal_names(db.messages[0]), (std::vector<std::string>{"A"}));
-}
-
-TEST(DbcQuirkInvalidMessage, IsTheRangeErrorInStrictMode) {
-  EXPECT_EQ(strict_error(kInvalidMessage),
-            at(kInvalidMessage, 7,
-               "BO_ BDB1F01_14: id 1075054137 exceeds the 11-bit range (extended ids carry bit 31, 0x80000000)"));
 }
 
 TEST(DbcQuirkInvalidSignal, DropsSignalsThatCannotBeDecodedAsWritten) {
@@ -183,10 +156,6 @@ TEST(DbcQuirkInvalidSignal, DropsSignalsThatCannotBeDecodedAsWritten) {
   EXPECT_EQ(signal_names(*db.find_message("NO_MUX")), (std::vector<std::string>{"ALWAYS"}));
 }
 
-TEST(DbcQuirkInvalidSignal, IsTheSignalErrorInStrictMode) {
-  EXPECT_EQ(strict_error(kInvalidSignal), at(kInvalidSignal, 6, "SG_ ZERO_FACTOR: factor must not be 0"));
-}
-
 TEST(DbcQuirkDuplicate, KeepsTheFirstMessageOfAnIdAndTheFirstSignalOfAName) {
   const DbcDatabase db = load_quirks(kDuplicate);
   EXPECT_EQ(kinds(db), std::vector<DbcWarningKind>(2, DbcWarningKind::kDuplicate));
@@ -197,10 +166,6 @@ TEST(DbcQuirkDuplicate, KeepsTheFirstMessageOfAnIdAndTheFirstSignalOfAName) {
   EXPECT_EQ(message_names(db), (std::vector<std::string>{"FIRST"}));
   ASSERT_EQ(db.messages[0].signals.size(), 1U);
   EXPECT_EQ(db.messages[0].signals[0].start_bit, 0);
-}
-
-TEST(DbcQuirkDuplicate, IsTheDuplicateErrorInStrictMode) {
-  EXPECT_EQ(strict_error(kDuplicate), at(kDuplicate, 6, "SG_ A: duplicate signal in message 'FIRST'"));
 }
 
 TEST(DbcQuirkSyntax, SkipsABadStatementAndDropsWhatItDefined) {
@@ -224,10 +189,38 @@ TEST(DbcQuirkSyntax, SkipsABadStatementAndDropsWhatItDefined) {
   EXPECT_EQ(signal_names(*db.find_message("LAST")), (std::vector<std::string>{"E"}));
 }
 
-TEST(DbcQuirkSyntax, IsTheLexersErrorInStrictMode) {
-  // The text is split into tokens before it is parsed, so the stray character comes first.
-  EXPECT_EQ(strict_error(kSyntax), at(kSyntax, 9, "unexpected character 0x24 outside a string"));
+// Strict parsing: each quirk is the error it would be without the leniency, at the same line.
+struct StrictCase {
+  const char* name;  ///< the test's name
+  const char* file;
+  int line;
+  const char* error;
+};
+
+const StrictCase kStrictCases[] = {
+    {"ExtendedIdIsTheElevenBitError", kExtendedId, 7,
+     "BO_ NO_FLAG: id 274923520 exceeds the 11-bit range (extended ids carry bit 31, 0x80000000)"},
+    {"DigitNameIsAMalformedNumber", kDigitName, 4, "malformed number '2017_...'"},
+    {"SignalFitIsTheFitError", kSignalFit, 6,
+     "SG_ NEW_SIGNAL_4: 30 bits from start bit 55 (Motorola) do not fit in message 'CAM_KEEP_ALIVE_1' of 8 bytes"},
+    {"MissingSemicolonIsTheExpectedSemicolonError", kMissingSemicolon, 8, "CM_: expected ';', got 'BO_'"},
+    {"InvalidMessageIsTheRangeError", kInvalidMessage, 7,
+     "BO_ BDB1F01_14: id 1075054137 exceeds the 11-bit range (extended ids carry bit 31, 0x80000000)"},
+    {"InvalidSignalIsTheSignalError", kInvalidSignal, 6, "SG_ ZERO_FACTOR: factor must not be 0"},
+    {"DuplicateIsTheDuplicateError", kDuplicate, 6, "SG_ A: duplicate signal in message 'FIRST'"},
+    // The text is split into tokens before it is parsed, so the stray character comes first.
+    {"SyntaxIsTheLexersError", kSyntax, 9, "unexpected character 0x24 outside a string"},
+};
+
+class DbcQuirkStrict : public ::testing::TestWithParam<StrictCase> {};
+
+TEST_P(DbcQuirkStrict, IsTheQuirksError) {
+  const StrictCase& c = GetParam();
+  EXPECT_EQ(strict_error(c.file), at(c.file, c.line, c.error));
 }
+
+INSTANTIATE_TEST_SUITE_P(EveryQuirkFile, DbcQuirkStrict, ::testing::ValuesIn(kStrictCases),
+                         [](const ::testing::TestParamInfo<StrictCase>& c) { return std::string(c.param.name); });
 
 TEST(DbcQuirkSyntax, IsTheParsersErrorInStrictModeWhenTheTextSplitsIntoTokens) {
   DbcParseOptions strict;
