@@ -12,6 +12,7 @@
 #include <cmath>
 #include <csignal>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 
 #include "netns.hpp"
@@ -160,11 +161,28 @@ TEST_F(AcrossHosts, ControllerInTheOtherNamespaceHoldsTheTargetSpeedOverTheVethP
   };
 
   // controller/status, read in the control host: its speed is the plant host's vehicle/state.
+  // A loaded machine can delay a CAN frame past the adapter's stale timeout (0.1 s of wall time
+  // at any factor): vehicle/state goes invalid for a moment, and the controller releases and
+  // stays released until re-armed, as it must. The test then re-arms it as an operator would
+  // (through ddcctl, across the veth) and says so.
   std::vector<double> speeds;
   std::vector<double> stamps_s;
   bool held = false;
+  std::size_t rearms = 0;
+  const auto releases = [&] {
+    std::size_t n = 0;
+    const std::string out = controller->output();
+    for (auto at = out.find("released: "); at != std::string::npos; at = out.find("released: ", at + 1)) ++n;
+    return n;
+  };
   const auto deadline = std::chrono::steady_clock::now() + kLoopDeadline;
   while (!held && std::chrono::steady_clock::now() < deadline) {
+    if (releases() > rearms) {
+      const Finished rearm = control_host.run(
+          kDdcctl, {"--timeout", "10", "service", "call", "controller/rearm", "ddc_srvs/srv/Trigger"}, 30s);
+      std::cout << "the controller released (" << releases() << " so far): re-arm: " << rearm.output;
+      if (rearm.exit_code == 0) rearms = releases();
+    }
     const Finished echo = control_host.run(
         kDdcctl, {"--timeout", "10", "topic", "echo", "controller/status", "--count", std::to_string(kHeldSamples)},
         30s);
@@ -182,6 +200,7 @@ TEST_F(AcrossHosts, ControllerInTheOtherNamespaceHoldsTheTargetSpeedOverTheVethP
                     << " km/h of " << kTargetKmh << " km/h in " << kLoopDeadline.count()
                     << " s; speeds seen: " << seen.str() << outputs();
   RecordProperty("controller_status_speeds_kmh", seen.str());
+  RecordProperty("controller_rearms", static_cast<int>(rearms));
   ASSERT_FALSE(stamps_s.empty());
   EXPECT_LT(*std::max_element(stamps_s.begin(), stamps_s.end()), 1.0e6)
       << "controller/status is not stamped with plant_sim's sim time";

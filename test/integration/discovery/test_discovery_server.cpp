@@ -36,6 +36,8 @@ const std::string kServerAddress = "127.0.0.1:11811";
 /// Seconds ddcctl waits for discovery plus one sample or reply (the server adds ~1 s, notes §3).
 const std::string kDdcctlTimeout = "8";
 constexpr auto kRunTimeout = 30s;
+/// Bound on the first valid vehicle/state through the server (a few seconds when quiet).
+constexpr auto kValidStateDeadline = 60s;
 
 /// A namespace where multicast discovery cannot work (see the file comment); UDPv4-only profile.
 std::unique_ptr<NetNamespace> namespace_without_multicast(const std::string& tag, int domain_id) {
@@ -152,10 +154,17 @@ TEST_F(DiscoveryServer, PlantSimAndVehicleAdapterExchangeDataThroughTheServer) {
                                              "use_sim_time:=true", "--activate"});
   // vehicle/state is stamped with plant_sim's clock: the adapter got both the clock (DDS, from
   // plant_sim) and the CAN frames (UDP loopback), and ddcctl got the state from the adapter.
-  const Finished echo = ddcctl(*ns, {"topic", "echo", "vehicle/state", "--once"});
+  // Not every sample is valid: on a loaded machine a frame may come later than the adapter's
+  // stale timeout (0.1 s), and the adapter then says valid: false until the next one (measured:
+  // 2 of 150 samples under load 15). So batches of samples until one is valid, within a bound.
+  Finished echo;
+  const auto deadline = std::chrono::steady_clock::now() + kValidStateDeadline;
+  do {
+    echo = ddcctl(*ns, {"topic", "echo", "vehicle/state", "--count", "20"});
+  } while (echo.output.find("valid: true") == std::string::npos && std::chrono::steady_clock::now() < deadline);
   ASSERT_EQ(echo.exit_code, 0) << ddc::test::describe(echo) << "\nplant_sim:\n" << plant->output()
                                << "\nadapter:\n" << adapter->output();
-  EXPECT_NE(echo.output.find("valid: true"), std::string::npos) << echo.output;
+  EXPECT_NE(echo.output.find("valid: true"), std::string::npos) << echo.output << "\nadapter:\n" << adapter->output();
 }
 
 }  // namespace
