@@ -580,7 +580,7 @@ TEST_F(SignalFaults, CorruptedAndWrongShapeModelsOnTrainerModel) {
 
 TEST_F(SignalFaults, RecordedDataIsCompleteAcrossEveryFault) {
   // Last: the session recorded through every fault above. Bound: the recorder wrote at least
-  // 95 % of the vehicle/state samples this test received over the same time (both best-effort
+  // 98 % of the vehicle/state samples this test received over the same time (both best-effort
   // readers of the same writer), and counted no write error.
   Rig& r = *rig_;
   ASSERT_FALSE(session_.empty());
@@ -594,7 +594,7 @@ TEST_F(SignalFaults, RecordedDataIsCompleteAcrossEveryFault) {
   };
   const std::size_t recorded = rows(session_ + "/vehicle_state.csv");
   std::cout << "recorded " << recorded << " vehicle/state rows; the test received " << received << "\n";
-  EXPECT_GE(static_cast<double>(recorded), 0.95 * static_cast<double>(received));
+  EXPECT_GE(static_cast<double>(recorded), 0.98 * static_cast<double>(received));
   EXPECT_EQ(r.diag("dataset_recorder", "errors"), "0");
   EXPECT_GT(rows(session_ + "/joint_command.csv"), 100u);
   const test::Finished launcher = r.stack.stop();
