@@ -86,8 +86,8 @@ DatasetRecorderNode::DatasetRecorderNode(std::shared_ptr<core::Context> context,
 DatasetRecorderNode::~DatasetRecorderNode() {
   stop();  // no callback may run while the members go
   stop_io();
-  close_recording_participant();
   release();
+  close_recording_participant();
 }
 
 void DatasetRecorderNode::declare_parameters() {
@@ -180,8 +180,8 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_configure(State) {
         "~/record", [this](const RecordRequest& r) { return on_record(r); });
     open_recording_participant();
   } catch (const std::exception& e) {
-    close_recording_participant();
     release();
+    close_recording_participant();
     log().error(std::string("configure failed: ") + e.what());
     set_transition_reason(e.what());
     return CallbackReturn::Failure;
@@ -260,24 +260,24 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_deactivate(State) {
 }
 
 DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_cleanup(State) {
-  close_recording_participant();
   release();
+  close_recording_participant();
   return CallbackReturn::Success;
 }
 
 DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_shutdown(State) {
   stop_io();
   stop_session();
-  close_recording_participant();
   release();
+  close_recording_participant();
   return CallbackReturn::Success;
 }
 
 DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_error(State) {
   stop_io();
   stop_session();
-  close_recording_participant();
   release();
+  close_recording_participant();
   return CallbackReturn::Success;
 }
 
@@ -312,6 +312,11 @@ void DatasetRecorderNode::open_recording_participant() {
   }
 }
 
+// Called after release(): the node's own endpoints (in the node's participant) go first. Fast DDS
+// 2.9.1 can crash when a participant deletes an endpoint soon after another participant of the
+// same process was deleted (its builtin writer still points at the gone participant's builtin
+// reader: eProsima/Fast-DDS#5034, fixed in later releases), so the recording participant, which
+// only this node uses, is the last thing to go.
 void DatasetRecorderNode::close_recording_participant() {
   active_ = false;
   raw_.clear();  // no callback after this; then the participant goes

@@ -107,6 +107,9 @@ inline std::string record_session(int domain, const std::string& root, double se
   other->trigger(core::Transition::Deactivate);
   std::this_thread::sleep_for(500ms);
   if (!node->trigger(core::Transition::Deactivate).succeeded()) return "";
+  // The recording participant goes before the other participants of this process (see
+  // McapSession.CsvFalseWritesOnlyTheMcapAndMetadata: eProsima/Fast-DDS#5034 in 2.9.1).
+  if (!node->trigger(core::Transition::Cleanup).succeeded()) return "";
   (void)session;
   return dir;
 }

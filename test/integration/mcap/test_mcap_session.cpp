@@ -117,6 +117,10 @@ TEST(McapSession, CsvFalseWritesOnlyTheMcapAndMetadata) {
   ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
   ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
   ASSERT_TRUE(node->trigger(core::Transition::Deactivate).succeeded());
+  // Cleanup removes the recording participant before the next node's participant comes and goes
+  // in this process: Fast DDS 2.9.1 can use a removed participant's builtin reader when a
+  // participant of the same process deletes an endpoint soon after (eProsima/Fast-DDS#5034).
+  ASSERT_TRUE(node->trigger(core::Transition::Cleanup).succeeded());
   std::vector<std::string> files;
   for (const auto& session : fs::directory_iterator(root.str())) {
     if (!session.is_directory()) continue;  // the `.recording` marker
