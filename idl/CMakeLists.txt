@@ -33,11 +33,16 @@ foreach(idl IN LISTS DDC_IDL_FILES)
     ${out_dir}/${stem}PubSubTypes.h ${out_dir}/${stem}PubSubTypes.cxx)
   # fastddsgen also regenerates every included IDL into out_dir; those copies are ignored (the
   # generated #include "pkg/msg/X.h" resolves against gen_root). It needs -d to exist already.
+  # -t: fastddsgen preprocesses into <temp dir>/<Name>.idl.cc, by default /tmp/<Name>.idl.cc,
+  # a name shared by every build on the host: two builds generating the same IDL at once read
+  # each other's output (seen: Parameters.h including another checkout's Time.h by absolute
+  # path). A temporary directory per IDL in this build directory keeps them apart.
+  set(tmp_dir ${CMAKE_CURRENT_BINARY_DIR}/fastddsgen-tmp/${rel_dir}/${stem})
   add_custom_command(
     OUTPUT ${outputs}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${out_dir}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${out_dir} ${tmp_dir}
     COMMAND ${DDC_FASTDDSGEN} -replace -cs -typeros2 -I ${CMAKE_CURRENT_SOURCE_DIR}
-            -d ${out_dir} ${CMAKE_CURRENT_SOURCE_DIR}/${idl} > ${out_dir}/${stem}.fastddsgen.log
+            -t ${tmp_dir} -d ${out_dir} ${CMAKE_CURRENT_SOURCE_DIR}/${idl} > ${out_dir}/${stem}.fastddsgen.log
     DEPENDS ${all_idl_paths}
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
     COMMENT "fastddsgen ${idl}"
