@@ -31,3 +31,9 @@ if(DDC_SANITIZE)
     DDC_SANITIZER_SUPPRESSIONS_DIR="${CMAKE_CURRENT_LIST_DIR}/sanitizers")
   link_libraries(ddc_sanitizer_defaults)
 endif()
+if(DDC_SANITIZE STREQUAL "thread" AND DDC_BUILD_TESTS)
+  # The interceptor of sanitizer_defaults.cpp is what lets TSan see Fast DDS's timed locks; this
+  # check fails (a TSan report, exit status 66) if it stops working.
+  add_executable(tsan_timed_mutex_check ${CMAKE_CURRENT_LIST_DIR}/sanitizers/tsan_timed_mutex_check.cpp)
+  add_test(NAME sanitize.tsan_sees_timed_mutex_locks COMMAND tsan_timed_mutex_check)
+endif()

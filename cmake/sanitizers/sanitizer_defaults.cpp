@@ -28,3 +28,35 @@ const char* __tsan_default_options() {
 
 }  // extern "C"
 // NOLINTEND(bugprone-reserved-identifier)
+
+#if defined(__SANITIZE_THREAD__)
+// GCC 12's TSan runtime intercepts pthread_mutex_timedlock but not pthread_mutex_clocklock
+// (glibc 2.30+), which std::timed_mutex::try_lock_until / try_lock_for call for steady-clock
+// deadlines. Fast DDS 2.9.1 takes its participant, writer, reader and history mutexes that way
+// (its TimedMutex / RecursiveTimedMutex with a max blocking time), so TSan missed those
+// acquisitions and saw only the releases: an "unlock of an unlocked mutex" in every process,
+// lock-order reports built on a wrong set of held locks, and no happens-before edge through
+// those mutexes (https://github.com/google/sanitizers/issues/1620). The executable's
+// definition interposes glibc's for every library; it tells TSan about the acquisition and
+// calls glibc's. A lock with a deadline gives up instead of deadlocking, so it is annotated as
+// a try-lock (held once taken, but no lock-order edge), as TSan models pthread_mutex_timedlock.
+#include <cerrno>
+#include <ctime>
+
+#include <dlfcn.h>
+#include <pthread.h>
+#include <sanitizer/tsan_interface.h>
+
+extern "C" int pthread_mutex_clocklock(pthread_mutex_t* __restrict mutex, clockid_t clock,
+                                       const struct timespec* __restrict deadline) noexcept {
+  using Real = int (*)(pthread_mutex_t*, clockid_t, const struct timespec*);
+  // RTLD_NEXT from the executable: glibc's definition (the TSan runtime has none).
+  static const Real real = reinterpret_cast<Real>(dlsym(RTLD_NEXT, "pthread_mutex_clocklock"));
+  if (real == nullptr) return ENOSYS;
+  __tsan_mutex_pre_lock(mutex, __tsan_mutex_try_lock);
+  const int result = real(mutex, clock, deadline);
+  const bool locked = result == 0 || result == EOWNERDEAD;
+  __tsan_mutex_post_lock(mutex, __tsan_mutex_try_lock | (locked ? 0U : __tsan_mutex_try_lock_failed), 0);
+  return result;
+}
+#endif  // __SANITIZE_THREAD__
