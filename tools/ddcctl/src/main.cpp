@@ -7,6 +7,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -261,25 +262,40 @@ void subscribe_generic(Session& s, const std::string& topic, std::chrono::steady
   core::QosProfile qos{"echo",
                        writer.reliable ? core::Reliability::Reliable : core::Reliability::BestEffort,
                        writer.transient_local ? core::Durability::TransientLocal : core::Durability::Volatile, 100};
-  std::mutex mutex;
+  // Locking (as in core::Subscription): Fast DDS holds the reader's mutex while it calls the
+  // listener, and take_next_sample locks it again, so `mutex` is a leaf, never held around a
+  // call into Fast DDS; one held around take_next_sample (the listener's thread: reader mutex,
+  // then ours; reader->start() on this thread: ours, then the reader's) could deadlock, which
+  // TSan reported as a lock-order inversion. Drains are serialised by an atomic hand-off
+  // instead: a thread that finds a drain running leaves its request to that drain.
+  std::mutex mutex;  // guards finished and on_sample's state
   std::condition_variable changed;
   bool finished = false;
+  std::atomic<std::uint32_t> requests{0};
   std::optional<core::detail::ReaderEntity> reader;
-  auto take = [&] {
-    std::lock_guard lock(mutex);
-    if (!reader || finished) return;
+  auto take_all = [&] {
     void* sample = support->createData();
     eprosima::fastdds::dds::SampleInfo info;
-    while (!finished && reader->reader().take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
+    while (reader->reader().take_next_sample(sample, &info) == ReturnCode_t::RETCODE_OK) {
+      std::lock_guard lock(mutex);
+      if (finished) break;
       if (info.valid_data && !on_sample(*type, sample)) finished = true;
     }
     support->deleteData(sample);
     changed.notify_all();
   };
-  {
-    std::lock_guard lock(mutex);
-    reader.emplace(s.context(), writer.topic, support, qos, take);
-  }
+  auto take = [&] {
+    if (requests.fetch_add(1, std::memory_order_acq_rel) != 0) return;
+    std::uint32_t handled = 1;
+    for (;;) {
+      take_all();
+      const std::uint32_t left = requests.fetch_sub(handled, std::memory_order_acq_rel) - handled;
+      if (left == 0) return;
+      handled = left;
+    }
+  };
+  // The listener calls take only after start() (ReaderEntity's gate), so `reader` is set by then.
+  reader.emplace(s.context(), writer.topic, support, qos, take);
   reader->start();  // also takes the samples that arrived while the reader was being created
   std::unique_lock lock(mutex);
   while (!finished && !g_interrupted && std::chrono::steady_clock::now() < deadline) {
