@@ -10,8 +10,17 @@
 extern "C" {
 
 /// ASan: stop at the first error (the default) and check for leaks at exit.
+///
+/// new_delete_type_mismatch=0: Debian's Fast DDS 2.9.1 frees every data reader's statistics
+/// part (a 64-byte StatisticsReaderImpl, allocated in libfastrtps) through a sized delete of
+/// 56 bytes in RTPSReader::~RTPSReader (libfastrtps too: its headers size the member without
+/// the statistics build flag), so every process that deletes a reader aborted there. Allocation
+/// and release are both inside the library, glibc's free ignores the size, and ASan's
+/// suppressions cannot name this check, so it is off. Our code keeps the compile-time guard
+/// against the usual cause (-Wnon-virtual-dtor and -Wdelete-non-virtual-dtor under -Werror).
 const char* __asan_default_options() {
-  return "detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1";
+  return "detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1:"
+         "new_delete_type_mismatch=0";
 }
 
 /// LSan: leaks inside the uninstrumented Fast DDS library are suppressed, with a reason each.
