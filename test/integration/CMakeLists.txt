@@ -12,7 +12,9 @@ target_compile_definitions(test_integration_core PRIVATE
   DDC_SHM_PROFILE="${DDC_CONFIG_DIR}/dds/shm.xml"
   DDC_QOS_PROFILES="${DDC_CONFIG_DIR}/dds/qos_profiles.xml")
 add_dependencies(test_integration_core ddc_example_talker ddcctl)
+# TIMEOUT 300: a DdcctlTwoProcess test runs a dozen ddcctl processes; under TSan on a loaded
+# machine one took 94 s (a bound only: the tests take seconds on a quiet machine).
 gtest_discover_tests(test_integration_core
   TEST_PREFIX "integration.core."
   DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 120)
+  PROPERTIES TIMEOUT 300)

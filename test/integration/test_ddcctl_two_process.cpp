@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <random>
 
 #include "ddc/core/runtime/convert.hpp"
@@ -18,8 +19,10 @@ using ddc::test::Finished;
 const std::string kTalker = DDC_TALKER_PATH;
 const std::string kDdcctl = DDC_DDCCTL_PATH;
 /// Bound on discovery plus one request: discovery outliers of ~3 s happen (notes §3).
-const std::string kTimeout = "10";
-constexpr auto kChildTimeout = 60s;
+/// Generous: under TSan on a loaded 2-core machine discovery alone took more than 10 s. Only a
+/// bound: a passing call returns as soon as its reply arrives.
+const std::string kTimeout = "30";
+constexpr auto kChildTimeout = 90s;
 
 Finished ddcctl(std::vector<std::string> args) {
   args.insert(args.begin(), {"--timeout", kTimeout});
@@ -29,6 +32,16 @@ Finished ddcctl(std::vector<std::string> args) {
 std::string describe(const Finished& f) {
   return "exit " + std::to_string(f.exit_code) + (f.timed_out ? " (killed at the deadline)" : "") + ", output:\n" +
          f.output;
+}
+
+template <class Predicate>
+bool eventually(Predicate done, std::chrono::milliseconds timeout = 10s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(5ms);
+  }
+  return true;
 }
 
 std::string lifecycle_state(const std::string& node) {
@@ -166,8 +179,19 @@ TEST(DdcctlTwoProcess, ServerThatDisappearsMidRequestGivesABoundedError) {
   ChildProcess talker(kTalker, {"--param", "configure_delay_ms:=20000"});
   const Finished ready = ddcctl({"lifecycle", "get", "talker"});
   ASSERT_EQ(ready.exit_code, 0) << describe(ready);
+  // The request has reached the server once the talker publishes its transition to
+  // configuring: wait for that event, not a fixed time (under TSan the ddcctl child took more
+  // than the 1 s this test used to sleep to discover the server, and the talker was killed
+  // before the request arrived).
+  std::atomic<bool> configuring{false};
+  ddc::core::Subscription<ddc_msgs::msg::TransitionEvent> events(
+      ddc::core::Context::create(), ddc::core::dds_topic_name("talker/transition_event"), ddc::core::qos::kEvent,
+      [&](const ddc_msgs::msg::TransitionEvent& e) {
+        if (e.goal_state().label() == "configuring") configuring = true;
+      });
+  ASSERT_TRUE(eventually([&] { return events.matched_publishers() > 0; }, 30s)) << "talker/transition_event not matched";
   ChildProcess request(kDdcctl, {"--timeout", "40", "lifecycle", "set", "talker", "configure"});
-  std::this_thread::sleep_for(1s);  // let the request reach the server
+  ASSERT_TRUE(eventually([&] { return configuring.load(); }, 40s)) << "the talker never started configuring";
   talker.signal(SIGKILL);
   const Finished f = request.wait(kChildTimeout);
   EXPECT_FALSE(f.timed_out) << describe(f);
@@ -259,16 +283,6 @@ class CounterListener : public ddc::core::Node {
  private:
   std::vector<std::string> texts_;
 };
-
-template <class Predicate>
-bool eventually(Predicate done, std::chrono::milliseconds timeout = 10s) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
-}
 
 TEST(DdcctlTwoProcess, MalformedSamplesDoNotCrashSubscribersInEitherProcess) {
   ddc::test::use_loopback_domain(148);
