@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <random>
 
 #include "ddc/core/runtime/convert.hpp"
@@ -18,8 +19,10 @@ using ddc::test::Finished;
 const std::string kTalker = DDC_TALKER_PATH;
 const std::string kDdcctl = DDC_DDCCTL_PATH;
 /// Bound on discovery plus one request: discovery outliers of ~3 s happen (notes §3).
-const std::string kTimeout = "10";
-constexpr auto kChildTimeout = 60s;
+/// Generous: under TSan on a loaded 2-core machine discovery alone took more than 10 s. Only a
+/// bound: a passing call returns as soon as its reply arrives.
+const std::string kTimeout = "30";
+constexpr auto kChildTimeout = 90s;
 
 Finished ddcctl(std::vector<std::string> args) {
   args.insert(args.begin(), {"--timeout", kTimeout});
@@ -29,6 +32,16 @@ Finished ddcctl(std::vector<std::string> args) {
 std::string describe(const Finished& f) {
   return "exit " + std::to_string(f.exit_code) + (f.timed_out ? " (killed at the deadline)" : "") + ", output:\n" +
          f.output;
+}
+
+template <class Predicate>
+bool eventually(Predicate done, std::chrono::milliseconds timeout = 10s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(5ms);
+  }
+  return true;
 }
 
 std::string lifecycle_state(const std::string& node) {
@@ -265,16 +278,6 @@ class CounterListener : public ddc::core::Node {
  private:
   std::vector<std::string> texts_;
 };
-
-template <class Predicate>
-bool eventually(Predicate done, std::chrono::milliseconds timeout = 10s) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
-}
 
 TEST(DdcctlTwoProcess, MalformedSamplesDoNotCrashSubscribersInEitherProcess) {
   ddc::test::use_loopback_domain(148);
