@@ -6,9 +6,9 @@
 /// Guarantees (the default every node gets):
 /// - One at a time: no two callbacks of one executor ever overlap, whichever thread runs them
 ///   (its own thread, or a DDS thread in try_run_inline() for Dispatch::InlineWhenIdle).
-/// - Nothing of the user's on Fast DDS's threads by default: a DDS listener only takes note that
-///   data is there and hands the node a task (post()); the take and the callback run on the
-///   executor thread, where they may block or call services.
+/// - Nothing of the user's on Fast DDS's threads by default: a DDS listener takes the samples and
+///   hands the node a task (post(), see detail::SampleDispatcher); the callback runs on the
+///   executor thread, where it may block or call services.
 /// - Tasks run in the order they were posted; a task that throws is reported to the error
 ///   handler and the thread goes on.
 ///
