@@ -1,6 +1,7 @@
 // Bytes → a launch file (bringup/*.launch.yaml) parsed and validated by ddc_launch's parser,
 // with a fixed environment, a resolver that knows two executables, a container that lists
-// two plugins, and a parameter file and a second launch file beside it to `from:` / include.
+// two plugins, and a parameter file, a second launch file and one that includes itself beside
+// it to `from:` / include.
 // Properties: no crash, no sanitizer report, only LaunchError (also for an include cycle or a
 // deep nesting: an error, never a stack overflow).
 
@@ -22,6 +23,8 @@ const ddc::launch::ParseOptions& options() {
     dir.write("other.launch.yaml",
               "launch:\n- arg: {name: rate, default: '5'}\n- node: {exec: fake_node, name: other, "
               "param: [{name: rate_hz, value: $(var rate)}]}\n");
+    // Includes itself: an include cycle the input can reach (an error, not a stack overflow).
+    dir.write("cycle.launch.yaml", "launch:\n- include: {file: $(dirname)/cycle.launch.yaml}\n");
     ddc::launch::ParseOptions p;
     // Both "executables" are this fuzzer itself: any existing executable file will do.
     p.resolver = ddc::launch::ExecResolver({{"fake_node", "/proc/self/exe"}, {"ddc_container", "/proc/self/exe"}},
@@ -37,9 +40,12 @@ const ddc::launch::ParseOptions& options() {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const ddc::launch::ParseOptions& o = options();
-  const std::string path = ddc::fuzz::scratch().write("main.launch.yaml", data, size);
+  // From memory, as if it were main.launch.yaml in the scratch directory (for its includes):
+  // parse_launch_file() reads the file and hands its text to this same function.
+  static const std::string path = ddc::fuzz::scratch().path() + "/main.launch.yaml";
+  const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    (void)ddc::launch::parse_launch_file(path, o);
+    (void)ddc::launch::parse_launch_text(text, path, o);
   } catch (const ddc::launch::LaunchError&) {
   }
   return 0;

@@ -5,9 +5,11 @@
 #include <array>
 #include <charconv>
 #include <filesystem>
+#include <fstream>
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <sstream>
 #include <utility>
 
 namespace ddc::core {
@@ -201,19 +203,27 @@ ParameterValue parse_yaml_value(std::string_view text) {
 }
 
 std::vector<ParameterOverride> load_parameter_file(const std::string& path, std::string_view node_name) {
-  // Checked first: yaml-cpp leaks its read buffer when the stream of a directory fails.
+  // Checked first: reading a directory's stream fails in ways that name no reason.
   std::error_code ignored;
   if (std::filesystem::is_directory(path, ignored)) {
     throw ParameterFileError(path + ": cannot read parameter file: is a directory");
   }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ParameterFileError(path + ": cannot open parameter file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ParameterFileError(path + ": cannot read parameter file: read error");
+  return parse_parameter_text(text.str(), path, node_name);
+}
+
+std::vector<ParameterOverride> parse_parameter_text(std::string_view text, const std::string& path,
+                                                    std::string_view node_name) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ParameterFileError(path + ": cannot open parameter file");
+    root = YAML::Load(std::string(text));
   } catch (const YAML::ParserException& e) {
     throw_at(path, e.mark, e.msg);
-  } catch (const std::exception& e) {  // any other failure of the stream while reading
+  } catch (const std::exception& e) {  // any other failure of yaml-cpp while reading
     throw ParameterFileError(path + ": cannot read parameter file: " + e.what());
   }
   if (root.IsNull()) return {};

@@ -5,7 +5,9 @@
 #include <cerrno>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 #include <yaml-cpp/yaml.h>
@@ -119,6 +121,22 @@ std::string join(const std::vector<std::string>& items, std::string_view sep) {
   return out;
 }
 
+/// The contents of the launch file @p path. @throws LaunchError naming @p included_from (the
+/// include's location) or else the file when it cannot be read.
+std::string read_launch_file(const std::string& path, const std::string& included_from) {
+  const std::string where = included_from.empty() ? path : included_from;
+  std::error_code ignored;
+  if (std::filesystem::is_directory(path, ignored)) {
+    throw LaunchError(where + ": cannot read launch file '" + path + "': is a directory");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw LaunchError(where + ": cannot read launch file '" + path + "'");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw LaunchError(where + ": cannot read launch file '" + path + "': read error");
+  return text.str();
+}
+
 /// What the entities of one scope see and change. A scoped group or an include works on a copy.
 struct Scope {
   std::map<std::string, std::string> variables;
@@ -150,11 +168,16 @@ class Parser {
       throw LaunchError(included_from + ": include depth above " + std::to_string(kMaxIncludeDepth) +
                         " (does '" + path + "' include itself?)");
     }
+    parse_text(read_launch_file(path, included_from), path, scope, depth, declared);
+  }
+
+  /// Parses @p text, the contents of the launch file @p path (named in messages; its directory
+  /// is $(dirname) and the base of relative includes).
+  void parse_text(const std::string& text, const std::string& path, Scope& scope, int depth,
+                  std::set<std::string>& declared) {
     YAML::Node root;
     try {
-      root = YAML::LoadFile(path);
-    } catch (const YAML::BadFile&) {
-      throw LaunchError((included_from.empty() ? path : included_from) + ": cannot read launch file '" + path + "'");
+      root = YAML::Load(text);
     } catch (const YAML::ParserException& e) {
       throw LaunchError(path + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
                         ": malformed YAML: " + e.msg);
@@ -611,6 +634,10 @@ class Parser {
 }  // namespace
 
 LaunchDescription parse_launch_file(const std::string& path, const ParseOptions& options) {
+  return parse_launch_text(read_launch_file(path, ""), path, options);
+}
+
+LaunchDescription parse_launch_text(const std::string& text, const std::string& path, const ParseOptions& options) {
   LaunchDescription description;
   description.file = absolute_path(path);
   Parser parser(options, description);
@@ -622,7 +649,7 @@ LaunchDescription parse_launch_file(const std::string& path, const ParseOptions&
     given.insert(name);
   }
   std::set<std::string> declared;
-  parser.parse_file(path, scope, 0, declared, "");
+  parser.parse_text(text, path, scope, 0, declared);
   declared.insert(parser.declared_by_includes().begin(), parser.declared_by_includes().end());
   for (const std::string& name : given) {
     if (declared.count(name) == 0) {

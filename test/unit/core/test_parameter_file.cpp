@@ -283,6 +283,40 @@ TEST(ParameterFile, TopLevelThatIsNotAMapIsRejected) {
   EXPECT_EQ(file_error(path), path + ":1:1: expected a map from node names (or /**) to ros__parameters");
 }
 
+TEST(ParameterFile, TextInMemoryReadsAsTheSameFileDoes) {
+  // load_parameter_file() reads the file and parses its text with parse_parameter_text() (the
+  // entry point the fuzzer drives): the same overrides, sources and errors.
+  const std::string text =
+      "/**:\n"
+      "  ros__parameters:\n"
+      "    use_sim_time: true\n"
+      "controller:\n"
+      "  ros__parameters:\n"
+      "    pid: {kp: 0.5}\n";
+  const TempDir dir;
+  const std::string path = dir.write("p.yaml", text);
+  const auto from_file = load_parameter_file(path, kNode);
+  const auto from_text = parse_parameter_text(text, path, kNode);
+  ASSERT_EQ(from_text.size(), 2U);
+  ASSERT_EQ(from_file.size(), from_text.size());
+  for (std::size_t i = 0; i < from_text.size(); ++i) {
+    EXPECT_EQ(from_text[i].parameter.name, from_file[i].parameter.name);
+    EXPECT_EQ(from_text[i].parameter.value, from_file[i].parameter.value);
+    EXPECT_EQ(from_text[i].source, from_file[i].source);
+  }
+  EXPECT_EQ(find(from_text, "pid.kp").source, path + ":6");
+  const std::string bad = "controller:\n  ros__parameters:\n    kp: 1\n   ki: 3\n";
+  std::string error = "(no ParameterFileError)";
+  try {
+    parse_parameter_text(bad, "in-memory.yaml", kNode);
+  } catch (const ParameterFileError& e) {
+    error = e.what();
+  }
+  EXPECT_EQ(error.rfind("in-memory.yaml:4:", 0), 0U) << error;
+  const std::string bad_path = dir.write("bad.yaml", bad);
+  EXPECT_EQ(error.substr(std::string("in-memory.yaml").size()), file_error(bad_path).substr(bad_path.size()));
+}
+
 TEST(ParameterFile, MissingFileIsRejectedNamingIt) {
   EXPECT_EQ(file_error("/nonexistent/ddc/p.yaml"), "/nonexistent/ddc/p.yaml: cannot open parameter file");
 }

@@ -351,6 +351,29 @@ TEST_F(Parser, ErrorInsideAnIncludeNamesTheIncludedFile) {
   EXPECT_NE(e.find("output 'loud'"), std::string::npos) << e;
 }
 
+TEST_F(Parser, TextInMemoryParsesAsTheFileDoesWithItsDirectoryForIncludes) {
+  // parse_launch_file() reads the file and parses its text with parse_launch_text() (the entry
+  // point the fuzzer drives): the same description, $(dirname) and includes beside the path.
+  dir_.write("child.launch.yaml", "launch:\n- node: {exec: fake_node, name: child}\n");
+  const std::string text =
+      "launch:\n- node: {exec: fake_node, name: top, param: [{from: $(dirname)/params.yaml}]}\n"
+      "- include: {file: \"$(dirname)/child.launch.yaml\"}\n";
+  const LaunchDescription from_file = parse(text);
+  const LaunchDescription from_text = parse_launch_text(text, file("never_written.launch.yaml"), options_);
+  ASSERT_EQ(from_text.processes.size(), 2U);
+  ASSERT_EQ(from_file.processes.size(), from_text.processes.size());
+  for (std::size_t i = 0; i < from_text.processes.size(); ++i) {
+    EXPECT_EQ(from_text.processes[i].argv, from_file.processes[i].argv);
+  }
+  EXPECT_EQ(process(from_text, "child").where.file, file("child.launch.yaml"));
+  try {
+    parse_launch_text("launch:\n- node: {exec: fake_node, output: loud}\n", "in-memory.launch.yaml", options_);
+    ADD_FAILURE() << "no LaunchError";
+  } catch (const LaunchError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("in-memory.launch.yaml:2:", 0), 0U) << e.what();
+  }
+}
+
 TEST_F(Parser, IncludeArgTheFileDoesNotDeclareIsAnError) {
   dir_.write("child.launch.yaml", "launch:\n- arg: {name: who, default: x}\n");
   const std::string e = error_of("launch:\n- include:\n    file: \"$(dirname)/child.launch.yaml\"\n    arg: [{name: hwo, value: y}]\n");

@@ -36,6 +36,12 @@ class ParameterFileError : public std::runtime_error {
 /// without `ros__parameters` (or with other keys), a null value, a mixed-type or nested array.
 std::vector<ParameterOverride> load_parameter_file(const std::string& path, std::string_view node_name);
 
+/// As load_parameter_file(), for the file's contents @p text already in memory (what
+/// load_parameter_file() does after reading the file); @p path only names the text in sources
+/// and messages. @throws ParameterFileError for malformed YAML or content, as above.
+std::vector<ParameterOverride> parse_parameter_text(std::string_view text, const std::string& path,
+                                                    std::string_view node_name);
+
 /// Result of parse_parameter_args().
 struct ParsedArguments {
   /// Values of every `--params-file FILE` (in order), then every `-p/--param name:=value` (in

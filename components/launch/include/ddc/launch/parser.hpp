@@ -46,6 +46,12 @@ struct ParseOptions {
 /// label, an argument without a value, or an unknown command-line argument.
 LaunchDescription parse_launch_file(const std::string& path, const ParseOptions& options);
 
+/// As parse_launch_file(), for the file's contents @p text already in memory (what
+/// parse_launch_file() does after reading the file). @p path names the text in messages and
+/// locations; its directory is $(dirname) and the base of relative `include` / `from` paths,
+/// which are read from disk. @throws LaunchError as parse_launch_file().
+LaunchDescription parse_launch_text(const std::string& text, const std::string& path, const ParseOptions& options);
+
 /// Splits `name:=value` (an argument on the launcher's command line). @throws LaunchError.
 std::pair<std::string, std::string> parse_launch_argument(const std::string& text);
 

@@ -1,0 +1,2 @@
+launch:
+- include: {file: $(dirname)/cycle.launch.yaml}
