@@ -16,3 +16,9 @@ add_test(NAME static.DockerComposeConfigIsValid
   COMMAND sh -c "command -v docker-compose >/dev/null || { echo 'docker-compose not installed'; exit 77; }; exec docker-compose -f docker/compose.yaml config -q"
   WORKING_DIRECTORY ${DDC_SOURCE_DIR})
 set_tests_properties(static.DockerComposeConfigIsValid PROPERTIES SKIP_RETURN_CODE 77)
+# The secure variant: compose.yaml with the compose.secure.yaml override, as `docker compose -f
+# docker/compose.yaml -f docker/compose.secure.yaml up` merges them.
+add_test(NAME static.DockerComposeSecureConfigIsValid
+  COMMAND sh -c "command -v docker-compose >/dev/null || { echo 'docker-compose not installed'; exit 77; }; exec docker-compose -f docker/compose.yaml -f docker/compose.secure.yaml config -q"
+  WORKING_DIRECTORY ${DDC_SOURCE_DIR})
+set_tests_properties(static.DockerComposeSecureConfigIsValid PROPERTIES SKIP_RETURN_CODE 77)

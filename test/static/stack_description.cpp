@@ -1,5 +1,6 @@
 #include "stack_description.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -65,6 +66,8 @@ class LaunchReader {
       env_[body["name"].as<std::string>()] = substitute(body["value"].as<std::string>(), body);
     } else if (kind == "node") {
       read_node(body);
+    } else if (kind == "include") {
+      read_include(body);
     } else if (kind == "executable") {
       // A helper process (e.g. the discovery server behind an option), not a node of the stack;
       // the default arguments must not start one, or compose.yaml would have to say it.
@@ -72,6 +75,24 @@ class LaunchReader {
     } else {
       throw error(entry, "`" + kind + "` is not supported by this reader; extend it rather than skip it");
     }
+  }
+
+  /// `include: {file}`: the included file's entries in this scope (as an unscoped include; its
+  /// args take their defaults or the reader's overrides). `arg:` on the include is not supported.
+  void read_include(const YAML::Node& body) {
+    if (!body.IsMap() || !body["file"]) throw error(body, "include needs file:");
+    if (body["arg"]) throw error(body, "include with arg: is not supported by this reader; extend it");
+    const std::filesystem::path named = substitute(body["file"].as<std::string>(), body);
+    // $(dirname) is dirname_ (relative to the project root); the file is beside file_.
+    const std::filesystem::path relative = named.lexically_relative(dirname_);
+    const std::filesystem::path included =
+        named.is_absolute() || relative.empty() || *relative.begin() == ".." ? named : file_.parent_path() / relative;
+    const YAML::Node root = YAML::LoadFile(included.string());
+    if (!root["launch"] || !root["launch"].IsSequence()) throw error(body, included.string() + ": no launch: list");
+    const std::filesystem::path outer = file_;
+    file_ = included;
+    for (const YAML::Node& entry : root["launch"]) read_entry(entry);
+    file_ = outer;
   }
 
   bool active(const YAML::Node& body) {
@@ -204,12 +225,78 @@ StackDescription read_launch_file(const std::filesystem::path& file, const std::
   return LaunchReader(file, dirname, args).read();
 }
 
-StackDescription read_compose_file(const std::filesystem::path& file, ComposeExtras* extras) {
+namespace {
+
+YAML::Node load_compose_file(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw std::runtime_error("cannot read " + file.string());
   std::stringstream text;
   text << in.rdbuf();
-  const YAML::Node root = YAML::Load(interpolate_compose_defaults(text.str(), file));
+  return YAML::Load(interpolate_compose_defaults(text.str(), file));
+}
+
+/// The container path of a `source:target[:mode]` volume.
+std::string volume_target(const std::string& spec) {
+  const std::size_t colon = spec.find(':');
+  if (colon == std::string::npos) return spec;
+  const std::string rest = spec.substr(colon + 1);
+  return rest.substr(0, rest.find(':'));
+}
+
+/// @p over merged into @p base as `docker compose -f base -f over` does for what this reader
+/// reads: environment by variable, volumes by container path, any other key replaced.
+void merge_service(YAML::Node base, const YAML::Node& over) {
+  for (const auto& kv : over) {
+    const std::string key = kv.first.as<std::string>();
+    if (key == "environment" && base["environment"]) {
+      std::map<std::string, std::string> env = string_map(base["environment"]);
+      for (const auto& [name, value] : string_map(kv.second)) env[name] = value;
+      YAML::Node merged(YAML::NodeType::Map);
+      for (const auto& [name, value] : env) merged[name] = value;
+      base["environment"] = merged;
+    } else if (key == "volumes" && base["volumes"]) {
+      std::vector<std::string> specs;
+      for (const YAML::Node& v : base["volumes"]) specs.push_back(v.as<std::string>());
+      for (const YAML::Node& v : kv.second) {
+        const std::string spec = v.as<std::string>();
+        const auto same = std::find_if(specs.begin(), specs.end(),
+                                       [&](const std::string& s) { return volume_target(s) == volume_target(spec); });
+        if (same != specs.end()) {
+          *same = spec;
+        } else {
+          specs.push_back(spec);
+        }
+      }
+      YAML::Node merged(YAML::NodeType::Sequence);
+      for (const std::string& spec : specs) merged.push_back(spec);
+      base["volumes"] = merged;
+    } else {
+      base[key] = YAML::Clone(kv.second);
+    }
+  }
+}
+
+}  // namespace
+
+StackDescription read_compose_file(const std::filesystem::path& file, ComposeExtras* extras) {
+  return read_compose_files({file}, extras);
+}
+
+StackDescription read_compose_files(const std::vector<std::filesystem::path>& files, ComposeExtras* extras) {
+  if (files.empty()) throw std::runtime_error("no compose file");
+  const std::filesystem::path& file = files.front();
+  YAML::Node root = load_compose_file(file);
+  for (std::size_t i = 1; i < files.size(); ++i) {
+    const YAML::Node over = load_compose_file(files[i]);
+    if (!over["services"] || !over["services"].IsMap()) throw std::runtime_error(files[i].string() + ": no services:");
+    for (const auto& kv : over["services"]) {
+      const std::string service = kv.first.as<std::string>();
+      if (!root["services"][service]) {
+        throw std::runtime_error(files[i].string() + ": service " + service + " is not in " + file.string());
+      }
+      merge_service(root["services"][service], kv.second);
+    }
+  }
   const YAML::Node services = root["services"];
   if (!services || !services.IsMap()) throw std::runtime_error(file.string() + ": no services:");
   StackDescription nodes;
@@ -232,7 +319,10 @@ StackDescription read_compose_file(const std::filesystem::path& file, ComposeExt
         const std::size_t colon = spec.find(':');
         if (colon == std::string::npos) continue;
         const std::string rest = spec.substr(colon + 1);
-        extras->volumes[service][rest.substr(0, rest.find(':'))] = spec.substr(0, colon);
+        const std::string target = rest.substr(0, rest.find(':'));
+        extras->volumes[service][target] = spec.substr(0, colon);
+        const std::size_t mode = rest.find(':');
+        if (mode != std::string::npos && rest.substr(mode + 1) == "ro") extras->read_only[service].insert(target);
       }
     }
     if (service == "discovery") {

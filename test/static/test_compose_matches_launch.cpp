@@ -1,6 +1,8 @@
 // docker/compose.yaml runs the stack of bringup/sim.launch.yaml: the same nodes, executables,
 // parameter files and overrides, plus the container plumbing (discovery server, CAN over UDP
-// between containers, named volumes). Static: nothing is started.
+// between containers, named volumes); with the docker/compose.secure.yaml override, the stack of
+// bringup/sim_secure.launch.yaml, each container with only its own identity. Static: nothing is
+// started.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -18,6 +20,10 @@ using ddc::test::StackDescription;
 const fs::path kSourceDir = DDC_SOURCE_DIR;
 const fs::path kLaunchFile = kSourceDir / "bringup/sim.launch.yaml";
 const fs::path kComposeFile = kSourceDir / "docker/compose.yaml";
+const fs::path kSecureLaunchFile = kSourceDir / "bringup/sim_secure.launch.yaml";
+const fs::path kSecureComposeFile = kSourceDir / "docker/compose.secure.yaml";
+/// Where compose.secure.yaml puts the keystore in every container: security:= of the launch file.
+const std::string kContainerKeystore = "/var/lib/ddc/keys";
 /// The launch file's data_dir in the containers: datasets/ and models/ are named volumes there.
 const std::string kContainerDataDir = "/var/lib/ddc";
 const std::string kDiscoveryServer = "discovery:11811";
@@ -177,6 +183,58 @@ TEST(ComposeMatchesLaunch, ReportsAComposeOverrideTheLaunchFileDoesNotHave) {
   const auto diff = ddc::test::differences(launch_stack(), ddc::test::read_compose_file(compose.write()),
                                            kContainerOnly);
   EXPECT_TRUE(mentions(diff, "lifecycle_manager: extra:=1 in compose, not in the launch file")) << joined(diff);
+}
+
+// --- the secure variant: compose.yaml + compose.secure.yaml against sim_secure.launch.yaml -------
+
+StackDescription secure_launch_stack() {
+  return ddc::test::read_launch_file(kSecureLaunchFile, "bringup",
+                                     {{"data_dir", kContainerDataDir}, {"security", kContainerKeystore}});
+}
+
+TEST(ComposeMatchesLaunch, SecureComposeRunsTheSecureLaunchFileNodesWithTheSameSecurity) {
+  const StackDescription launch = secure_launch_stack();
+  const StackDescription compose = ddc::test::read_compose_files({kComposeFile, kSecureComposeFile});
+  ASSERT_GE(launch.size(), 7u) << "the reader found fewer nodes than sim_secure.launch.yaml includes";
+  // The launch file's set_env reaches every node: the same ROS_SECURITY_* in every container.
+  for (const auto& [name, node] : launch) {
+    EXPECT_EQ(node.env.count("ROS_SECURITY_ENABLE") ? node.env.at("ROS_SECURITY_ENABLE") : "", "true") << name;
+    EXPECT_EQ(node.env.count("ROS_SECURITY_KEYSTORE") ? node.env.at("ROS_SECURITY_KEYSTORE") : "", kContainerKeystore)
+        << name;
+  }
+  const std::vector<std::string> diff = ddc::test::differences(launch, compose, kContainerOnly);
+  EXPECT_TRUE(diff.empty()) << "compose.yaml + compose.secure.yaml and sim_secure.launch.yaml disagree:\n"
+                            << joined(diff);
+}
+
+TEST(ComposeMatchesLaunch, SecureComposeMountsOnlyEachNodesOwnEnclaveReadOnly) {
+  ComposeExtras extras;
+  const StackDescription compose = ddc::test::read_compose_files({kComposeFile, kSecureComposeFile}, &extras);
+  for (const auto& [name, node] : compose) {
+    const std::string own = kContainerKeystore + "/enclaves/" + name;
+    ASSERT_EQ(extras.volumes[name].count(own), 1u) << name << " does not mount its enclave at " << own;
+    EXPECT_TRUE(fs::path(extras.volumes[name][own]).lexically_normal().generic_string().ends_with("/enclaves/" + name))
+        << name << " mounts " << extras.volumes[name][own] << " as its enclave";
+    EXPECT_EQ(extras.read_only[name].count(own), 1u) << name << ": its enclave is not mounted read-only";
+    for (const auto& [target, source] : extras.volumes[name]) {
+      if (target == own) continue;
+      // Nothing else of the keystore: no other enclave, no CA key, not the whole directory.
+      EXPECT_EQ(target.rfind(kContainerKeystore, 0), std::string::npos) << name << " also mounts " << target;
+      EXPECT_EQ(source.find("enclaves"), std::string::npos) << name << " also mounts " << source;
+      EXPECT_EQ(source.find("private"), std::string::npos) << name << " also mounts " << source;
+    }
+  }
+}
+
+TEST(ComposeMatchesLaunch, SecureComposeReportsASecurityVariableThatDiffers) {
+  // The comparison covers the security environment: a wrong keystore path is reported.
+  EditedCopy secure(kSecureComposeFile, "compose.secure.yaml");
+  secure.replace("  ROS_SECURITY_KEYSTORE: /var/lib/ddc/keys\n", "  ROS_SECURITY_KEYSTORE: /keys\n");
+  const auto diff = ddc::test::differences(secure_launch_stack(),
+                                           ddc::test::read_compose_files({kComposeFile, secure.write()}),
+                                           kContainerOnly);
+  EXPECT_TRUE(mentions(diff, "controller: ROS_SECURITY_KEYSTORE=/var/lib/ddc/keys in the launch file, /keys in compose"))
+      << joined(diff);
 }
 
 }  // namespace
