@@ -1,5 +1,6 @@
 #pragma once
-// The launched stack for the fault suite (test_faults.cpp): `ddc_launch bringup/sim.launch.yaml`
+// The launched stack for the fault suite (test_faults.cpp) and the secure stack's test
+// (test_secure_bringup.cpp): `ddc_launch bringup/sim.launch.yaml` (or another launch file)
 // on its own domain and CAN port, loopback-only DDS, logs and data in a scratch directory; the
 // heartbeats on `bond` (pid and incarnation of every node). The same launch as test_bringup.cpp.
 #include <sys/types.h>
@@ -27,16 +28,18 @@ inline const std::vector<std::string> kStackNodes = {"plant_sim",        "vehicl
 
 inline std::string source_path(const std::string& path) { return std::string(DDC_SOURCE_DIR) + "/" + path; }
 
-/// `ddc_launch bringup/sim.launch.yaml real_time_factor:=F` on @p domain (can_port 7000 + domain).
+/// `ddc_launch LAUNCH_FILE real_time_factor:=F` on @p domain (can_port 7000 + domain), by
+/// default bringup/sim.launch.yaml (@p launch_file is relative to the project root).
 class LaunchedStack {
  public:
   LaunchedStack(int domain, const std::filesystem::path& scratch, double real_time_factor,
-                std::vector<std::string> extra_args = {}) {
+                std::vector<std::string> extra_args = {},
+                const std::string& launch_file = "bringup/sim.launch.yaml") {
     test::use_loopback_domain(domain);
     // The parameter files name config/… relative to the project root; children inherit it.
     std::filesystem::current_path(DDC_SOURCE_DIR);
     std::vector<std::string> args{"DDC_LOG_DIR=" + (scratch / "log").string(), DDC_LAUNCH_BINARY,
-                                  source_path("bringup/sim.launch.yaml"),
+                                  source_path(launch_file),
                                   "real_time_factor:=" + std::to_string(real_time_factor),
                                   "domain_id:=" + std::to_string(domain), "data_dir:=" + (scratch / "data").string(),
                                   "can_port:=" + std::to_string(7000 + domain),

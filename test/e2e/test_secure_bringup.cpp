@@ -29,6 +29,7 @@
 #include "ddc/core/runtime/pubsub.hpp"
 #include "ddc/stack_experiment/stack_client.hpp"
 #include "adapter_test_util.hpp"
+#include "launched_stack.hpp"
 #include "process.hpp"
 
 namespace ddc::secure_bringup_test {
@@ -48,53 +49,16 @@ constexpr double kContactDeg = 12.0;  // plant.yaml pedal.contact_deg: an ankle 
 constexpr double kRogueDeg = 40.0;    // what the intruders command: well onto the pedal
 constexpr double kTargetKmh = 5.0;
 constexpr auto kBringUp = 60s;        // bounds only: a loaded 2-core machine starts slowly
-constexpr auto kShutdown = 30s;
 constexpr auto kLoopBound = 180s;     // PID1 settles in ~5 sim s; the bound is for a machine at load 40
 constexpr auto kRogueWall = 8s;       // each intruder publishes this long (80 s of sim time)
 
-const std::vector<std::string> kNodes = {"plant_sim",        "vehicle_can_adapter", "muscle_actuator_adapter",
-                                         "dataset_recorder", "trainer",             "controller"};
-
-std::string source(const std::string& path) { return std::string(DDC_SOURCE_DIR) + "/" + path; }
-
-/// `ddc_launch LAUNCH_FILE ...` on its own domain, loopback-only DDS, logs and data in @p scratch.
-class LaunchedStack {
- public:
-  LaunchedStack(const std::string& launch_file, int domain, const fs::path& scratch,
-                std::vector<std::string> extra_args = {}) {
-    test::use_loopback_domain(domain);
-    fs::current_path(DDC_SOURCE_DIR);  // the parameter files name config/… from the project root
-    std::vector<std::string> args = {"DDC_LOG_DIR=" + (scratch / "log").string(), DDC_LAUNCH_BINARY,
-                                     source(launch_file),
-                                     "real_time_factor:=" + std::to_string(kRealTimeFactor),
-                                     "domain_id:=" + std::to_string(domain),
-                                     "data_dir:=" + (scratch / "data").string(),
-                                     "can_port:=" + std::to_string(7000 + domain),
-                                     "foxglove_port:=" + std::to_string(8765 + domain)};
-    args.insert(args.end(), extra_args.begin(), extra_args.end());
-    launcher_ = std::make_unique<test::ChildProcess>("/usr/bin/env", args);
-  }
-  ~LaunchedStack() {
-    if (launcher_) {
-      launcher_->signal(SIGINT);
-      launcher_->wait(kShutdown);
-    }
-  }
-  test::Finished stop() {
-    launcher_->signal(SIGINT);
-    test::Finished f = launcher_->wait(kShutdown);
-    launcher_.reset();
-    return f;
-  }
-  std::string output() const { return launcher_ ? launcher_->output() : ""; }
-
- private:
-  std::unique_ptr<test::ChildProcess> launcher_;
-};
+const std::vector<std::string>& kNodes = e2e::kStackNodes;
+using e2e::LaunchedStack;
+using e2e::source_path;
 
 /// A keystore from scripts/make_security.sh in @p dir.
 void make_keystore(const fs::path& dir) {
-  const test::Finished made = test::run("/bin/bash", {source("scripts/make_security.sh"), "--out", dir.string(), "--days", "30"}, 120s);
+  const test::Finished made = test::run("/bin/bash", {source_path("scripts/make_security.sh"), "--out", dir.string(), "--days", "30"}, 120s);
   ASSERT_EQ(made.exit_code, 0) << made.output;
 }
 
@@ -187,7 +151,8 @@ TEST(SecureBringup, ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter) {
   const fs::path dir(scratch.str());
   make_keystore(dir / "keys");
   make_keystore(dir / "other_ca");
-  LaunchedStack stack("bringup/sim_secure.launch.yaml", kSecureDomain, dir, {"security:=" + (dir / "keys").string()});
+  LaunchedStack stack(kSecureDomain, dir, kRealTimeFactor, {"security:=" + (dir / "keys").string()},
+                      "bringup/sim_secure.launch.yaml");
 
   // The test drives the stack as the operator. Seen on this 2-core machine at load 35–45: a
   // participant that authenticated with some nodes never completed the PKI-DH handshake with
@@ -338,7 +303,7 @@ TEST(SecureBringup, ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter) {
 TEST(SecureBringup, WithoutSecurityTheSameIntruderReachesTheMuscleAdapter) {
   Scratch scratch("ddc_plain_intruder");
   const fs::path dir(scratch.str());
-  LaunchedStack stack("bringup/sim.launch.yaml", kPlainDomain, dir);
+  LaunchedStack stack(kPlainDomain, dir, kRealTimeFactor);
   auto probe = context_with(kPlainDomain, "plain_probe", std::nullopt);
   StackClient client(probe, kNodes, 10s);
   ASSERT_NO_THROW(client.wait_all_active(kBringUp)) << stack.output();

@@ -1,6 +1,12 @@
 #include "ddc/core/runtime/context.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdlib>
+#include <iomanip>
+#include <sstream>
 #include <string>
 #include <typeinfo>
 
@@ -15,15 +21,68 @@ namespace fdds = eprosima::fastdds::dds;
 
 namespace {
 
-/// Forwards discovery callbacks to a tool's listener. Installed with a mask without
-/// data_on_readers: the participant listener's on_data_on_readers would otherwise swallow
-/// every reader's on_data_available (Fast DDS 2.9).
+/// Appends one line per participant discovery and authentication event to the file named by
+/// $DDC_DDS_DISCOVERY_LOG (a diagnostic for secure bringups: which pair of participants never
+/// authenticated, and whether one lost the other first). Every process of a launch may append to
+/// the same file: one write(2) per line, O_APPEND.
+class DiscoveryTrace {
+ public:
+  explicit DiscoveryTrace(std::string participant) : participant_(std::move(participant)) {
+    const char* path = std::getenv("DDC_DDS_DISCOVERY_LOG");
+    if (path != nullptr && *path != '\0') fd_ = ::open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  }
+  ~DiscoveryTrace() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  DiscoveryTrace(const DiscoveryTrace&) = delete;
+  DiscoveryTrace& operator=(const DiscoveryTrace&) = delete;
+
+  bool on() const { return fd_ >= 0; }
+
+  /// "<unix time s> pid <pid> <participant> <local guid prefix>: <event> <remote guid> <remote name>"
+  void write(const fdds::DomainParticipant* local, const std::string& event, const eprosima::fastrtps::rtps::GUID_t& remote,
+             const std::string& remote_name) const {
+    if (fd_ < 0) return;
+    std::ostringstream line;
+    const auto now = std::chrono::system_clock::now().time_since_epoch();
+    line << std::fixed << std::setprecision(3) << std::chrono::duration<double>(now).count() << " pid " << ::getpid()
+         << " " << participant_ << " " << (local != nullptr ? local->guid().guidPrefix : eprosima::fastrtps::rtps::GuidPrefix_t())
+         << ": " << event << " " << remote << " " << remote_name << "\n";
+    const std::string text = line.str();
+    (void)!::write(fd_, text.data(), text.size());
+  }
+
+ private:
+  std::string participant_;
+  int fd_ = -1;
+};
+
+const char* discovery_event(eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS status) {
+  using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+  switch (status) {
+    case Info::DISCOVERED_PARTICIPANT: return "discovered";
+    case Info::CHANGED_QOS_PARTICIPANT: return "changed";
+    case Info::REMOVED_PARTICIPANT: return "removed";
+    case Info::DROPPED_PARTICIPANT: return "dropped (lease expired)";
+  }
+  return "?";
+}
+
+/// Forwards discovery callbacks to a tool's listener (and to the DiscoveryTrace when it is on).
+/// Installed with a mask without data_on_readers: the participant listener's on_data_on_readers
+/// would otherwise swallow every reader's on_data_available (Fast DDS 2.9).
 class ForwardingListener : public fdds::DomainParticipantListener {
  public:
-  explicit ForwardingListener(fdds::DomainParticipantListener* target) : target_(target) {}
+  ForwardingListener(fdds::DomainParticipantListener* target, const std::string& name) : target_(target), trace_(name) {}
   void on_participant_discovery(fdds::DomainParticipant* p,
                                 eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (trace_.on()) trace_.write(p, discovery_event(info.status), info.info.m_guid, info.info.m_participantName.to_string());
     if (target_ != nullptr) target_->on_participant_discovery(p, std::move(info));
+  }
+  void onParticipantAuthentication(fdds::DomainParticipant* p,
+                                   eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    using Info = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo;
+    trace_.write(p, info.status == Info::AUTHORIZED_PARTICIPANT ? "authorized" : "unauthorized", info.guid, "");
   }
   void on_subscriber_discovery(fdds::DomainParticipant* p,
                                eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
@@ -36,6 +95,7 @@ class ForwardingListener : public fdds::DomainParticipantListener {
 
  private:
   fdds::DomainParticipantListener* target_;
+  DiscoveryTrace trace_;
 };
 
 eprosima::fastrtps::Duration_t to_duration(std::chrono::nanoseconds ns) {
@@ -146,7 +206,7 @@ Context::Context(ContextOptions options) : options_(std::move(options)) {
       pqos.properties().properties().emplace_back(name, value);
     }
   }
-  listener_ = std::make_unique<ForwardingListener>(options_.discovery_listener);
+  listener_ = std::make_unique<ForwardingListener>(options_.discovery_listener, options_.name);
   participant_ = factory->create_participant(
       static_cast<fdds::DomainId_t>(domain_id_), pqos, listener_.get(),
       fdds::StatusMask::all() >> fdds::StatusMask::data_on_readers());
