@@ -65,7 +65,8 @@ target_compile_definitions(test_secure_bringup PRIVATE
   DDC_SOURCE_DIR="${DDC_SOURCE_DIR}"
   DDC_LAUNCH_BINARY="$<TARGET_FILE:ddc_launch>"
   DDCCTL_BINARY="$<TARGET_FILE:ddcctl>"
-  DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml")
+  DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml"
+  DDC_UDP_UNICAST_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback_unicast.xml")
 target_link_libraries(test_secure_bringup PRIVATE stack_experiment_client GTest::gtest_main ddc_warnings)
 add_dependencies(test_secure_bringup ddc_launch ddcctl lifecycle_manager plant_sim
   vehicle_can_adapter muscle_actuator_adapter dataset_recorder trainer controller foxglove_bridge)

@@ -29,13 +29,17 @@ inline const std::vector<std::string> kStackNodes = {"plant_sim",        "vehicl
 inline std::string source_path(const std::string& path) { return std::string(DDC_SOURCE_DIR) + "/" + path; }
 
 /// `ddc_launch LAUNCH_FILE real_time_factor:=F` on @p domain (can_port 7000 + domain), by
-/// default bringup/sim.launch.yaml (@p launch_file is relative to the project root).
+/// default bringup/sim.launch.yaml (@p launch_file is relative to the project root), with the
+/// Fast DDS profile @p dds_profile (default: loopback-only UDP).
 class LaunchedStack {
  public:
   LaunchedStack(int domain, const std::filesystem::path& scratch, double real_time_factor,
                 std::vector<std::string> extra_args = {},
-                const std::string& launch_file = "bringup/sim.launch.yaml") {
+                const std::string& launch_file = "bringup/sim.launch.yaml",
+                const std::string& dds_profile = DDC_UDP_LOOPBACK_PROFILE) {
     test::use_loopback_domain(domain);
+    // The Fast DDS profile of the launched processes and of this process's later participants.
+    setenv("FASTRTPS_DEFAULT_PROFILES_FILE", dds_profile.c_str(), 1);
     // The parameter files name config/… relative to the project root; children inherit it.
     std::filesystem::current_path(DDC_SOURCE_DIR);
     std::vector<std::string> args{"DDC_LOG_DIR=" + (scratch / "log").string(), DDC_LAUNCH_BINARY,

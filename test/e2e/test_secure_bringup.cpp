@@ -151,8 +151,11 @@ TEST(SecureBringup, ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter) {
   const fs::path dir(scratch.str());
   make_keystore(dir / "keys");
   make_keystore(dir / "other_ca");
+  // Unicast-only discovery (config/dds/udp_loopback_unicast.xml says why): with the default
+  // multicast + unicast discovery, Fast DDS 2.9.1 left a pair of secure participants that were
+  // discovered at the same moment unauthenticated in most runs.
   LaunchedStack stack(kSecureDomain, dir, kRealTimeFactor, {"security:=" + (dir / "keys").string()},
-                      "bringup/sim_secure.launch.yaml");
+                      "bringup/sim_secure.launch.yaml", DDC_UDP_UNICAST_PROFILE);
 
   // The test drives the stack as the operator. Seen on this 2-core machine at load 35–45: a
   // participant that authenticated with some nodes never completed the PKI-DH handshake with

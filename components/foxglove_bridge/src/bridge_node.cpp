@@ -138,6 +138,9 @@ FoxgloveBridgeNode::CallbackReturn FoxgloveBridgeNode::on_configure(State) {
     options.transport = context().options().transport;
     options.super_client = true;  // with a discovery server: see every endpoint, not only matching ones
     options.discovery_listener = graph_.get();
+    // The node's own identity (or none): the keystore has no enclave named "<node>_graph".
+    options.security = context().enclave();
+    options.security_from_environment = false;
     raw_context_ = core::Context::create(options);
     graph_->ignore_participant(raw_context_->participant().guid().guidPrefix);
   } catch (const std::exception& e) {

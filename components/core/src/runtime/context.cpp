@@ -11,6 +11,7 @@
 #include <typeinfo>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -24,12 +25,17 @@ namespace {
 /// Appends one line per participant discovery and authentication event to the file named by
 /// $DDC_DDS_DISCOVERY_LOG (a diagnostic for secure bringups: which pair of participants never
 /// authenticated, and whether one lost the other first). Every process of a launch may append to
-/// the same file: one write(2) per line, O_APPEND.
+/// the same file: one write(2) per line, O_APPEND. It also raises Fast DDS's log verbosity to
+/// warnings (printed on stdout), which its default hides.
 class DiscoveryTrace {
  public:
   explicit DiscoveryTrace(std::string participant) : participant_(std::move(participant)) {
     const char* path = std::getenv("DDC_DDS_DISCOVERY_LOG");
-    if (path != nullptr && *path != '\0') fd_ = ::open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (path != nullptr && *path != '\0') {
+      fd_ = ::open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+      // Fast DDS's own warnings too (its default shows only errors), on the process's stdout.
+      eprosima::fastdds::dds::Log::SetVerbosity(eprosima::fastdds::dds::Log::Warning);
+    }
   }
   ~DiscoveryTrace() {
     if (fd_ >= 0) ::close(fd_);
