@@ -242,6 +242,9 @@ DatasetRecorderNode::CallbackReturn DatasetRecorderNode::on_activate(State) {
   try {
     core::ContextOptions recording = context().options();
     recording.name += "_recording";
+    // The node's own identity (or none): the keystore has no enclave named "<node>_recording".
+    recording.security = context().enclave();
+    recording.security_from_environment = false;
     recording.discovery_listener = discovery_listener_.get();
     recording_context_ = core::Context::create(std::move(recording));
     using namespace ddc_msgs::msg;
