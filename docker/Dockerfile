@@ -34,6 +34,7 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /opt/ddc /opt/ddc
 COPY docker/fastdds_udp.xml /opt/ddc/share/ddc/docker/fastdds_udp.xml
+COPY docker/fastdds_secure.xml /opt/ddc/share/ddc/docker/fastdds_secure.xml
 # Datasets and models live under /var/lib/ddc (named volumes in compose.yaml); the directories
 # exist in the image, owned by the user, so fresh volumes start out writable by it.
 RUN useradd --system --uid 10001 --user-group --home-dir /var/lib/ddc --shell /usr/sbin/nologin ddc \

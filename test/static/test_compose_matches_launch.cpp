@@ -7,6 +7,8 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <regex>
+#include <set>
 #include <sstream>
 
 #include "stack_description.hpp"
@@ -224,6 +226,36 @@ TEST(ComposeMatchesLaunch, SecureComposeMountsOnlyEachNodesOwnEnclaveReadOnly) {
       EXPECT_EQ(source.find("private"), std::string::npos) << name << " also mounts " << source;
     }
   }
+}
+
+TEST(ComposeMatchesLaunch, SecureComposeDiscoversThroughEveryServiceAddressAsAnInitialPeer) {
+  // No discovery server and no multicast: docker/fastdds_secure.xml's initial peers must be
+  // exactly the node services' fixed addresses, and every node must use that profile.
+  ComposeExtras extras;
+  const StackDescription compose = ddc::test::read_compose_files({kComposeFile, kSecureComposeFile}, &extras);
+  std::set<std::string> addresses;
+  for (const auto& [name, node] : compose) {
+    ASSERT_EQ(extras.ipv4_address.count(name), 1u) << name << " has no fixed address on the ddc network";
+    EXPECT_TRUE(addresses.insert(extras.ipv4_address[name]).second) << name << ": address used twice";
+    EXPECT_EQ(node.env.count("ROS_DISCOVERY_SERVER") ? node.env.at("ROS_DISCOVERY_SERVER") : "unset", "") << name;
+    EXPECT_EQ(node.env.count("FASTRTPS_DEFAULT_PROFILES_FILE") ? node.env.at("FASTRTPS_DEFAULT_PROFILES_FILE") : "",
+              "/opt/ddc/share/ddc/docker/fastdds_secure.xml")
+        << name;
+  }
+  const std::string profile = read_text(kSourceDir / "docker/fastdds_secure.xml");
+  const std::size_t begin = profile.find("<initialPeersList>");
+  const std::size_t end = profile.find("</initialPeersList>");
+  ASSERT_NE(begin, std::string::npos);
+  ASSERT_NE(end, std::string::npos);
+  std::set<std::string> peers;
+  const std::regex address("<address>([0-9.]+)</address>");
+  const std::string list = profile.substr(begin, end - begin);
+  for (auto it = std::sregex_iterator(list.begin(), list.end(), address); it != std::sregex_iterator(); ++it) {
+    peers.insert((*it)[1]);
+  }
+  EXPECT_EQ(peers, addresses) << "docker/fastdds_secure.xml's initial peers are not the services' addresses";
+  EXPECT_NE(read_text(kSourceDir / "docker/Dockerfile").find("docker/fastdds_secure.xml"), std::string::npos)
+      << "the image does not contain the profile";
 }
 
 TEST(ComposeMatchesLaunch, SecureComposeReportsASecurityVariableThatDiffers) {
