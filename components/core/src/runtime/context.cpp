@@ -6,12 +6,14 @@
 #include <chrono>
 #include <cstdlib>
 #include <iomanip>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <typeinfo>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -26,15 +28,19 @@ namespace {
 /// $DDC_DDS_DISCOVERY_LOG (a diagnostic for secure bringups: which pair of participants never
 /// authenticated, and whether one lost the other first). Every process of a launch may append to
 /// the same file: one write(2) per line, O_APPEND. It also raises Fast DDS's log verbosity to
-/// warnings (printed on stdout), which its default hides.
+/// warnings (printed on stderr, with its errors), which its default hides.
 class DiscoveryTrace {
  public:
   explicit DiscoveryTrace(std::string participant) : participant_(std::move(participant)) {
     const char* path = std::getenv("DDC_DDS_DISCOVERY_LOG");
     if (path != nullptr && *path != '\0') {
       fd_ = ::open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-      // Fast DDS's own warnings too (its default shows only errors), on the process's stdout.
-      eprosima::fastdds::dds::Log::SetVerbosity(eprosima::fastdds::dds::Log::Warning);
+      // Fast DDS's own warnings too (its default shows only errors), on stderr: a tool's stdout
+      // (ddcctl's listing) stays its output.
+      namespace log = eprosima::fastdds::dds;
+      log::Log::ClearConsumers();
+      log::Log::RegisterConsumer(std::make_unique<log::StdoutErrConsumer>());
+      log::Log::SetVerbosity(log::Log::Warning);
     }
   }
   ~DiscoveryTrace() {
