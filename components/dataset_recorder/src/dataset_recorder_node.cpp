@@ -290,6 +290,9 @@ void DatasetRecorderNode::stop_io() {
 void DatasetRecorderNode::open_recording_participant() {
   core::ContextOptions recording = context().options();
   recording.name += "_recording";
+  // The node's own identity (or none): the keystore has no enclave named "<node>_recording".
+  recording.security = context().enclave();
+  recording.security_from_environment = false;
   recording.discovery_listener = discovery_listener_.get();
   recording_context_ = core::Context::create(std::move(recording));
   Recorder* r = recorder_.get();
