@@ -6,11 +6,14 @@
 #include <atomic>
 #include <random>
 
+#include "eventually.hpp"
 #include "ddc/core/runtime/convert.hpp"
 #include "ddc/core/runtime/node.hpp"
 #include "process.hpp"
 
 namespace {
+
+using ddc::test::eventually;
 
 using namespace std::chrono_literals;
 using ddc::test::ChildProcess;
@@ -32,16 +35,6 @@ Finished ddcctl(std::vector<std::string> args) {
 std::string describe(const Finished& f) {
   return "exit " + std::to_string(f.exit_code) + (f.timed_out ? " (killed at the deadline)" : "") + ", output:\n" +
          f.output;
-}
-
-template <class Predicate>
-bool eventually(Predicate done, std::chrono::milliseconds timeout = 10s) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
 }
 
 std::string lifecycle_state(const std::string& node) {

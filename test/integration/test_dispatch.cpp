@@ -13,22 +13,15 @@
 #include <thread>
 #include <vector>
 
+#include "eventually.hpp"
 #include "ddc/core/runtime/dispatch.hpp"
 
 namespace {
 
+using ddc::test::eventually;
+
 using namespace std::chrono_literals;
 namespace core = ddc::core;
-
-template <class Predicate>
-bool eventually(Predicate done, std::chrono::milliseconds timeout = 20s) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(1ms);
-  }
-  return true;
-}
 
 /// A reader's history: write() appends, take() pops the oldest.
 class FakeReader {
