@@ -112,6 +112,14 @@ std::string absolute_path(const std::string& path) {
   return ec ? path : p.lexically_normal().string();
 }
 
+/// Whether @p path names a regular file. A path the kernel refuses (too long, a component that is
+/// not a directory, no permission) is "not a file" rather than a std::filesystem_error: the
+/// launch file's author gets the parser's "not found" error naming where the path was written.
+bool is_regular_file_no_throw(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec);
+}
+
 std::string join(const std::vector<std::string>& items, std::string_view sep) {
   std::string out;
   for (const auto& item : items) {
@@ -366,7 +374,7 @@ class Parser {
 
   void parse_include(const File& file, const YAML::Node& body, Scope& scope) {
     const std::string path = required_string(file, body, "file", "include", scope);
-    if (!std::filesystem::is_regular_file(path)) fail(file, body["file"], "included file '" + path + "' not found");
+    if (!is_regular_file_no_throw(path)) fail(file, body["file"], "included file '" + path + "' not found");
     // Scoped, as a group around the include: what the included file sets stays inside it, and
     // it sees the including scope's configurations (as ROS 2's launch configurations).
     Scope inner = scope;
@@ -436,7 +444,7 @@ class Parser {
       if (p.IsMap() && p["from"]) {
         check_keys(file, p, "param", {"from"});
         const std::string path = expand(file, p["from"], scope);
-        if (!std::filesystem::is_regular_file(path)) fail(file, p["from"], "parameter file '" + path + "' not found");
+        if (!is_regular_file_no_throw(path)) fail(file, p["from"], "parameter file '" + path + "' not found");
         params.files.push_back(absolute_path(path));
         continue;
       }
@@ -554,7 +562,8 @@ class Parser {
       fail(file, body["name"] ? body["name"] : body, "executable: bad name '" + process.label + "'");
     }
     if (const auto cwd = optional_string(file, body, "cwd", scope)) {
-      if (!std::filesystem::is_directory(*cwd)) fail(file, body["cwd"], "cwd '" + *cwd + "' is not a directory");
+      std::error_code ec;  // a name too long or unreadable is "not a directory", not an exception
+      if (!std::filesystem::is_directory(*cwd, ec)) fail(file, body["cwd"], "cwd '" + *cwd + "' is not a directory");
       process.working_directory = absolute_path(*cwd);
     }
     process.argv = words;

@@ -344,6 +344,22 @@ TEST_F(Parser, MissingIncludeFileIsNamed) {
   EXPECT_NE(e.find("included file '/nonexistent/x.launch.yaml' not found"), std::string::npos) << e;
 }
 
+TEST_F(Parser, PathsTheKernelRefusesAreNamedNotThrownAsFilesystemErrors) {
+  // A name longer than NAME_MAX makes std::filesystem's throwing overloads raise
+  // filesystem_error (ENAMETOOLONG); the fuzzer found the include case. Each is a LaunchError
+  // naming where the path was written.
+  const std::string long_name = "/tmp/" + std::string(5000, 'x') + ".yaml";
+  const std::string include = error_of("launch:\n- include: {file: " + long_name + "}\n");
+  EXPECT_NE(include.find("main.launch.yaml:2:"), std::string::npos) << include.substr(0, 200);
+  EXPECT_NE(include.find("included file '/tmp/xxx"), std::string::npos) << include.substr(0, 200);
+  const std::string param =
+      error_of("launch:\n- node:\n    exec: fake_node\n    param:\n    - from: " + long_name + "\n");
+  EXPECT_NE(param.find("main.launch.yaml:5:13: parameter file '/tmp/xxx"), std::string::npos) << param.substr(0, 200);
+  const std::string cwd = error_of("launch:\n- executable: {cmd: server, cwd: " + long_name + "}\n");
+  EXPECT_NE(cwd.find("main.launch.yaml:2:"), std::string::npos) << cwd.substr(0, 200);
+  EXPECT_NE(cwd.find("is not a directory"), std::string::npos) << cwd.substr(0, 200);
+}
+
 TEST_F(Parser, ErrorInsideAnIncludeNamesTheIncludedFile) {
   dir_.write("bad.launch.yaml", "launch:\n- node: {exec: fake_node, output: loud}\n");
   const std::string e = error_of("launch:\n- include: {file: \"$(dirname)/bad.launch.yaml\"}\n");
