@@ -96,3 +96,14 @@ controller:
         fallback_kp: 1.0       # km/h per km/h; fallback PI, through the model's steady-state command
         fallback_ki_per_s: 1.0 # 1/s
         fallback_max_integral_kmh: 20.0  # km/h
+      adapt:                   # issue 12 item 4, off: fast online adaptation of the model during a run
+        enabled: false
+        period_s: 1.0          # s; an update every second of controller time
+        window_s: 15.0         # s; newest rows an update uses (training + held-out)
+        holdout_s: 3.0         # s; newest rows held out: the update is used only if it predicts them better
+        min_known_steps: 3     # a window counts with >= 3 known target steps (its future is partly not there yet)
+        min_windows: 5         # fewer training or held-out windows: no update
+        steps: 5               # gradient steps per update, from the current weights
+        learning_rate: 0.1     # step size on the standardized masked MSE
+        max_step_norm: 0.1     # L2 bound of each step's parameter change, per member
+        margin: 0.0            # relative held-out improvement needed

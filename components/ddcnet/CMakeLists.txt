@@ -14,6 +14,7 @@ add_library(ddcnet_core
   src/state_history.cpp
   src/offset_estimator.cpp
   src/refit.cpp
+  src/adapt.cpp
 )
 target_include_directories(ddcnet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ddcnet_core PUBLIC Eigen3::Eigen PRIVATE ddc_warnings)

@@ -27,6 +27,13 @@ std::string fault_names(Faults faults) {
 /// times (ns → s) cannot add a step: budget_s at 5 Hz is exactly budget_s · 5 steps.
 constexpr double kBudgetTolerance_s = 1e-6;
 
+double rms(const std::vector<double>& values) {
+  if (values.empty()) return 0.0;
+  double sum = 0;
+  for (double v : values) sum += v * v;
+  return std::sqrt(sum / static_cast<double>(values.size()));
+}
+
 std::string seconds_text(double s) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%g", s);
@@ -82,6 +89,8 @@ control::Controller& ControlLoop::controller(Mode mode) {
 
 void ControlLoop::start(double now_s) {
   safety_.start();
+  trust_ticks_ = 0;
+  trust_closed_ticks_ = 0;
   ramp_.clear();
   ramp_pending_ = false;
   driving_ = false;
@@ -195,7 +204,31 @@ std::optional<std::string> ControlLoop::rearm(double now_s) {
   return std::nullopt;
 }
 
+void ControlLoop::on_trust(const TrustDecision& d) {
+  ++trust_ticks_;
+  if (d.closed) ++trust_closed_ticks_;
+  if (d.closed == trust_closed_) return;
+  trust_closed_ = d.closed;
+  const TrustParams& p = ddc_->params().trust;
+  char text[256];
+  if (d.closed) {
+    std::snprintf(text, sizeof text,
+                  "ddc trust gate closed: uncertainty %.3f km/h > %.3f (spread %.3f, residual %.3f); "
+                  "blending towards the fallback PI over %.2f s",
+                  d.uncertainty_kmh, p.close_above_kmh, d.spread_kmh, d.residual_kmh, p.blend_time_s);
+    push(LoopEvent::Kind::kTrustClosed, text);
+  } else {
+    std::snprintf(text, sizeof text,
+                  "ddc trust gate opened: uncertainty %.3f km/h < %.3f (spread %.3f, residual %.3f); "
+                  "back to full DDC over %.2f s",
+                  d.uncertainty_kmh, p.open_below_kmh, d.spread_kmh, d.residual_kmh, p.blend_time_s);
+    push(LoopEvent::Kind::kTrustOpened, text);
+  }
+}
+
 void ControlLoop::reset_control() {
+  // A reset opens the gate (TrustGate::reset); the next closing is reported again.
+  trust_closed_ = false;
   if (mode_ != Mode::kIdle && !controller_missing()) controller(mode_).reset();
   estimator_.reset();
   last_step_s_.reset();
@@ -266,6 +299,7 @@ TickResult ControlLoop::tick(double now_s) {
       ctx.target_kmh = targets_;
       ctx.last_command_deg = last_command_deg_;
       control::Controller& c = controller(mode_);
+      const long accepted_before = mode_ == Mode::kDdc ? ddc_->adaptation().accepted : 0;
       const std::int64_t t0_ns = stopwatch_ ? stopwatch_() : 0;
       r.command_deg = c.step(ctx);
       const std::int64_t t1_ns = stopwatch_ ? stopwatch_() : 0;
@@ -277,6 +311,13 @@ TickResult ControlLoop::tick(double now_s) {
         const DdcController::Solution& s = ddc_->last_solution();
         r.predicted_kmh = s.predicted_kmh;
         r.loss = s.loss;
+        r.spread_kmh = rms(s.spread_kmh);
+        r.trust_enabled = ddc_->trust_enabled();
+        if (r.trust_enabled) on_trust(s.trust);
+        r.trust = s.trust;
+        if (ddc_->adaptation().accepted != accepted_before) {
+          push(LoopEvent::Kind::kAdaptation, "ddc online adaptation " + ddc_->adaptation().last);
+        }
       }
       if (mpc) {
         const control::PredictiveController::Solution& s = mpc->last_solution();
@@ -287,7 +328,11 @@ TickResult ControlLoop::tick(double now_s) {
     } catch (const std::exception& e) {
       safety_.step_failed(std::string(mode_name(mode_)) + ": " + e.what());
       refresh(now_s);
-      r = TickResult{now_s, mode_, false, 0.0, targets_.front(), speed_kmh_.value_or(0.0), {}, 0.0, 0.0};
+      r = TickResult{};
+      r.time_s = now_s;
+      r.mode = mode_;
+      r.target_kmh = targets_.front();
+      r.speed_kmh = speed_kmh_.value_or(0.0);
     }
   }
   // The schedule's target of this tick (before its first step: the first segment's).
@@ -307,6 +352,15 @@ std::optional<double> ControlLoop::safety_tick(double now_s) {
   if (ramp_.done(now_s)) ramp_pending_ = false;
   last_command_deg_ = command_deg;
   return command_deg;
+}
+
+std::string ControlLoop::adaptation_text() const {
+  if (!ddc_ || !ddc_->params().adapt.enabled) return "off";
+  const AdaptationStats& a = ddc_->adaptation();
+  std::string text = std::to_string(a.accepted) + " of " + std::to_string(a.attempts) + " updates accepted, " +
+                     std::to_string(a.skipped) + " skipped (too few rows)";
+  if (!a.last.empty()) text += "; last " + a.last;
+  return text;
 }
 
 std::vector<LoopEvent> ControlLoop::take_events() { return std::exchange(events_, {}); }

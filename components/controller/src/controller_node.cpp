@@ -213,6 +213,7 @@ ControllerNode::CallbackReturn ControllerNode::on_configure(State) {
 
 ControllerNode::CallbackReturn ControllerNode::on_activate(State) {
   loop_->start(now_s());
+  last_trust_.reset();
   last_solve_time_us_ = 0;
   last_command_deg_ = loop_->last_command_deg();
   running_ = true;
@@ -390,7 +391,15 @@ void ControllerNode::on_control_tick() {
   status.predicted_kmh(r.predicted_kmh);
   status.loss(r.loss);
   status.solve_time_us(r.solve_time_us);
+  status.spread_kmh(r.spread_kmh);
+  status.residual_kmh(r.trust.residual_kmh);
+  status.uncertainty_kmh(r.trust.uncertainty_kmh);
+  status.trust_gate(!r.trust_enabled  ? ddc_msgs::msg::ControllerStatus_Constants::TRUST_OFF
+                    : r.trust.closed ? ddc_msgs::msg::ControllerStatus_Constants::TRUST_CLOSED
+                                     : ddc_msgs::msg::ControllerStatus_Constants::TRUST_OPEN);
+  status.fallback_weight(r.trust.fallback_weight);
   status_pub_->publish(status);
+  if (r.stepped && r.mode == Mode::kDdc) last_trust_ = r;
   drain_events();
 }
 
@@ -444,7 +453,12 @@ void ControllerNode::drain_events() {
         log().info(e.text);
         break;
       case LoopEvent::Kind::kSolver:
+      case LoopEvent::Kind::kTrustClosed:
         log().warn(e.text);
+        break;
+      case LoopEvent::Kind::kTrustOpened:
+      case LoopEvent::Kind::kAdaptation:
+        log().info(e.text);
         break;
     }
   }
@@ -473,6 +487,24 @@ void ControllerNode::report() {
   } else {
     message = "armed, mode " + std::string(mode_name(loop_->mode()));
   }
+  // Issue 12: while ddc's trust gate is closed the command blends towards the fallback PI —
+  // a degraded mode the operator should see.
+  const DdcController* ddc = loop_->ddc();
+  const bool gate = ddc != nullptr && ddc->trust_enabled() && loop_->mode() == Mode::kDdc;
+  const bool gate_closed = gate && last_trust_ && last_trust_->trust.closed;
+  if (gate_closed && level == core::DiagnosticLevel::Ok) {
+    level = core::DiagnosticLevel::Warn;
+    message += "; trust gate closed: blending towards the fallback PI (uncertainty " +
+               fixed(last_trust_->trust.uncertainty_kmh, 3) + " km/h > " +
+               fixed(ddc->params().trust.close_above_kmh, 3) + ")";
+  }
+  std::string trust_text = "off";
+  if (gate) {
+    trust_text = !last_trust_ ? "open (no step yet)"
+                 : gate_closed ? "closed, fallback weight " + fixed(last_trust_->trust.fallback_weight, 2)
+                               : "open, fallback weight " + fixed(last_trust_->trust.fallback_weight, 2);
+  }
+  const long trust_ticks = loop_->trust_ticks();
   const double now = now_s();
   const bool scheduled = loop_->mode() == Mode::kScheduled;
   const std::optional<double> elapsed_s = loop_->schedule_elapsed_s(now);
@@ -490,6 +522,14 @@ void ControllerNode::report() {
                   {"command_deg", fixed(last_command_deg_, 3)},
                   {"last_solve_time_us", fixed(last_solve_time_us_, 1)},
                   {"model", model_source_},
+                  {"trust_gate", trust_text},
+                  {"uncertainty_kmh", fixed(last_trust_ ? last_trust_->trust.uncertainty_kmh : 0.0, 3)},
+                  {"spread_kmh", fixed(last_trust_ ? last_trust_->spread_kmh : 0.0, 3)},
+                  {"residual_kmh", fixed(last_trust_ ? last_trust_->trust.residual_kmh : 0.0, 3)},
+                  {"trust_closed_fraction",
+                   trust_ticks > 0 ? fixed(static_cast<double>(loop_->trust_closed_ticks()) / static_cast<double>(trust_ticks), 3)
+                                   : std::string("n/a")},
+                  {"adaptation", loop_->adaptation_text()},
                   {"joint_states_ignored", std::to_string(joint_states_ignored_)},
                   {"last_rejection", last_rejection_}});
 }

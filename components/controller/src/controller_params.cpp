@@ -233,6 +233,32 @@ ControllerParams controller_params(Target store) {
       declare_double(store, "ddc.trust.fallback_max_integral_kmh", trust.fallback_max_integral_kmh,
                      0.0, 60.0, "bound of the fallback integral [km/h]");
 
+  // Issue 12 item 4 (off by default): fast online adaptation (ddc_controller.hpp AdaptParams).
+  AdaptParams& adapt = p.ddc.adapt;
+  adapt.enabled = declare_bool(store, "ddc.adapt.enabled", adapt.enabled,
+                               "every period_s a few bounded gradient steps on the newest rows, used only if "
+                               "they predict the held-out newest rows better");
+  adapt.period_s = declare_double(store, "ddc.adapt.period_s", adapt.period_s, 0.05, 3600.0,
+                                  "controller time between updates [s]");
+  adapt.window_s = declare_double(store, "ddc.adapt.window_s", adapt.window_s, 0.2, 3600.0,
+                                  "newest rows an update uses, training and held-out [s]");
+  adapt.holdout_s = declare_double(store, "ddc.adapt.holdout_s", adapt.holdout_s, 0.2, 3600.0,
+                                   "newest rows held out to validate an update [s] (< window_s)");
+  adapt.min_known_steps = static_cast<int>(
+      declare_integer(store, "ddc.adapt.min_known_steps", adapt.min_known_steps, 1, 1000,
+                      "known target steps a window needs (<= the model's horizon)"));
+  adapt.min_windows = static_cast<int>(declare_integer(store, "ddc.adapt.min_windows", adapt.min_windows, 1, 100000,
+                                                       "training and held-out windows an update needs"));
+  adapt.options.steps = static_cast<int>(declare_integer(store, "ddc.adapt.steps", adapt.options.steps, 1, 1000,
+                                                         "gradient steps per update"));
+  adapt.options.learning_rate = declare_double(store, "ddc.adapt.learning_rate", adapt.options.learning_rate,
+                                               1e-9, 100.0, "gradient step size on the standardized MSE");
+  adapt.options.max_step_norm = declare_double(store, "ddc.adapt.max_step_norm", adapt.options.max_step_norm,
+                                               1e-9, 100.0, "bound of each step's parameter change (L2 norm per member)");
+  adapt.options.margin = declare_double(store, "ddc.adapt.margin", adapt.options.margin, 0.0, 0.99,
+                                        "relative held-out improvement an update needs to be used");
+  if (adapt.enabled) adapt.validate();
+
   if (!(p.u_min_deg < p.u_max_deg)) {
     throw control::ControlError("u_min_deg = " + std::to_string(p.u_min_deg) +
                                 ": must be < u_max_deg = " + std::to_string(p.u_max_deg));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <string>
 
 namespace ddc::controller {
@@ -26,6 +27,22 @@ std::optional<TrustGate> make_trust(const DdcParams& params) {
 
 }  // namespace
 
+void AdaptParams::validate() const {
+  const auto fail = [](const std::string& name, double value, const std::string& rule) {
+    throw control::ControlError("ddc.adapt." + name + " = " + std::to_string(value) + ": must be " + rule);
+  };
+  if (!(period_s > 0) || !std::isfinite(period_s)) fail("period_s", period_s, "> 0");
+  if (!(holdout_s > 0) || !std::isfinite(holdout_s)) fail("holdout_s", holdout_s, "> 0");
+  if (!(window_s > holdout_s) || !std::isfinite(window_s)) fail("window_s", window_s, "> holdout_s");
+  if (min_known_steps < 1) fail("min_known_steps", min_known_steps, ">= 1");
+  if (min_windows < 1) fail("min_windows", min_windows, ">= 1");
+  try {
+    options.validate();
+  } catch (const std::exception& e) {
+    throw control::ControlError(std::string("ddc.") + e.what());
+  }
+}
+
 const ddcnet::Ensemble& DdcController::checked(const ddcnet::Ensemble& model, std::string_view what) {
   const ddcnet::NetworkShape& shape = model.shape();
   const int expected_state = shape.state_layout.state_dim();
@@ -46,6 +63,7 @@ DdcController::DdcController(const ddcnet::Model& model, const DdcParams& params
 
 DdcController::DdcController(const ddcnet::Ensemble& model, const DdcParams& params)
     : model_(checked(model, "model")),
+      base_model_(model_),
       params_(params),
       optimizer_(model_, params_.optimizer),
       history_(model_.shape().state_layout),
@@ -57,12 +75,23 @@ DdcController::DdcController(const ddcnet::Ensemble& model, const DdcParams& par
     throw control::ControlError("ddc.reference_time_constant_s = " + std::to_string(tau) +
                                 ": must be >= 0 (0 = the paper's step target)");
   }
+  if (params_.adapt.enabled) {
+    params_.adapt.validate();
+    if (params_.adapt.min_known_steps > horizon()) {
+      throw control::ControlError("ddc.adapt.min_known_steps = " + std::to_string(params_.adapt.min_known_steps) +
+                                  ": must be <= the model's horizon " + std::to_string(horizon()));
+    }
+  }
   solution_.commands_deg.reserve(static_cast<std::size_t>(horizon()));
   solution_.predicted_kmh.reserve(static_cast<std::size_t>(horizon()));
   solution_.reference_kmh.reserve(static_cast<std::size_t>(horizon()));
 }
 
 void DdcController::reset() {
+  model_ = base_model_;
+  rows_.clear();
+  last_adapt_s_.reset();
+  adaptation_ = {};
   optimizer_ = ddcnet::DdcOptimizer(model_, params_.optimizer);
   history_.reset();
   if (offset_) offset_->reset();
@@ -82,9 +111,15 @@ void DdcController::reset() {
 void DdcController::set_model(const ddcnet::Model& model) { set_model(ddcnet::Ensemble(model)); }
 
 void DdcController::set_model(const ddcnet::Ensemble& model) {
+  if (params_.adapt.enabled && params_.adapt.min_known_steps > model.shape().horizon) {
+    throw control::ControlError("new model: horizon " + std::to_string(model.shape().horizon) +
+                                " < ddc.adapt.min_known_steps = " + std::to_string(params_.adapt.min_known_steps));
+  }
   optimizer_.set_model(checked(model, "new model"));
   const bool same_layout = model.shape().state_layout == model_.shape().state_layout;
   model_ = model;
+  base_model_ = model;
+  rows_.clear();  // the rows' windows belong to the old model's layout
   if (!same_layout) history_ = ddcnet::StateHistory(model_.shape().state_layout);
   if (trust_) trust_->model_changed();
   target_buffer_.resize(static_cast<std::size_t>(horizon()));
@@ -178,7 +213,47 @@ double DdcController::step(const control::ControlContext& ctx) {
     }
   }
   history_.push(row);
+  if (params_.adapt.enabled) {
+    // A pause (a tick much later than the period) breaks the rows' time grid: start anew.
+    if (!first_tick && dt_s > 1.5 * params_.nominal_period_s) rows_.clear();
+    rows_.push_back(row);
+    adapt_if_due(ctx.time_s);
+  }
   return row.command_deg;
+}
+
+void DdcController::adapt_if_due(double time_s) {
+  const AdaptParams& a = params_.adapt;
+  const double period = params_.nominal_period_s;
+  const auto keep = static_cast<std::size_t>(std::llround(a.window_s / period));
+  if (rows_.size() > keep) rows_.erase(rows_.begin(), rows_.end() - static_cast<std::ptrdiff_t>(keep));
+  if (!last_adapt_s_) last_adapt_s_ = time_s;
+  if (time_s - *last_adapt_s_ < a.period_s - 1e-9) return;
+  last_adapt_s_ = time_s;
+  const int rows = static_cast<int>(rows_.size());
+  const int holdout_rows = static_cast<int>(std::llround(a.holdout_s / period));
+  const int split = rows - holdout_rows;
+  const ddcnet::NetworkShape& shape = model_.shape();
+  const int min_known = a.min_known_steps;
+  if (split <= shape.state_layout.history_ticks()) {
+    ++adaptation_.skipped;
+    return;
+  }
+  // Training: windows before the split, targets before it; held out: windows from the split on.
+  const ddcnet::MaskedWindows train = ddcnet::make_masked_windows(rows_, shape, 0, split, split, min_known);
+  const ddcnet::MaskedWindows holdout = ddcnet::make_masked_windows(rows_, shape, split, rows, rows, min_known);
+  if (train.windows() < a.min_windows || holdout.windows() < a.min_windows) {
+    ++adaptation_.skipped;
+    return;
+  }
+  const ddcnet::AdaptResult result = ddcnet::adapt(model_, train, holdout, a.options);
+  ++adaptation_.attempts;
+  adaptation_.last = result.reason;
+  if (!result.accepted) return;
+  ++adaptation_.accepted;
+  optimizer_.set_model(result.model);  // same shape: the warm start is kept
+  model_ = result.model;
+  if (trust_) trust_->model_changed();
 }
 
 }  // namespace ddc::controller

@@ -666,4 +666,76 @@ TEST(ControlLoop, HotSwapToAnEnsembleNamesTheMemberCount) {
   EXPECT_EQ(r.predicted_kmh.size(), static_cast<std::size_t>(kHorizon));
 }
 
+// Issue 12: ddc's trust gate is visible per tick (TickResult) and its closing and opening are
+// events with the uncertainty and the bound; the loop counts the closed ticks.
+TEST(ControlLoop, TrustGateStateIsReportedAndItsClosingAndOpeningAreEvents) {
+  ControllerParams params = controller_params();
+  params.ddc.trust.enabled = true;
+  params.ddc.trust.close_above_kmh = 1.0;
+  params.ddc.trust.open_below_kmh = 0.5;
+  params.ddc.trust.residual_weight = 1.0;
+  params.ddc.trust.residual_lag_ticks = 1;           // the 1-step residual
+  params.ddc.trust.residual_time_constant_s = 1e-3;  // unfiltered: the residual is this tick's
+  ControlLoop loop(params, safety_params(/*arm_on_activate=*/true), ddcnet::Ensemble(make_model(4)));
+  loop.set_initial_mode(Mode::kDdc);
+  loop.set_target(TargetProfile::constant(kTargetKmh, 20.0));
+  loop.start(0.0);
+
+  feed(loop, at(10), 2.0);
+  TickResult r = loop.tick(at(10));
+  ASSERT_TRUE(r.stepped);
+  EXPECT_TRUE(r.trust_enabled);
+  EXPECT_FALSE(r.trust.closed);
+  EXPECT_EQ(r.spread_kmh, 0.0);  // one network: no spread
+  loop.take_events();
+
+  // The car is 5 km/h away from the 1-step prediction: the gate closes.
+  feed(loop, at(20), r.predicted_kmh.front() + 5.0);
+  r = loop.tick(at(20));
+  ASSERT_TRUE(r.stepped);
+  EXPECT_TRUE(r.trust.closed);
+  EXPECT_GT(r.trust.uncertainty_kmh, 4.0);
+  EXPECT_GT(r.trust.fallback_weight, 0.0);
+  std::vector<LoopEvent> events = loop.take_events();
+  EXPECT_TRUE(has_event(events, LoopEvent::Kind::kTrustClosed, "ddc trust gate closed: uncertainty"));
+  EXPECT_TRUE(has_event(events, LoopEvent::Kind::kTrustClosed, "> 1.000"));
+  EXPECT_EQ(loop.trust_ticks(), 2);
+  EXPECT_EQ(loop.trust_closed_ticks(), 1);
+
+  // Still far off: closed, and no second closing event.
+  feed(loop, at(30), r.predicted_kmh.front() + 5.0);
+  r = loop.tick(at(30));
+  EXPECT_TRUE(r.trust.closed);
+  EXPECT_FALSE(has_event(loop.take_events(), LoopEvent::Kind::kTrustClosed, "closed"));
+
+  // Exactly where the model said: the residual vanishes and the gate opens again.
+  feed(loop, at(40), r.predicted_kmh.front());
+  r = loop.tick(at(40));
+  EXPECT_FALSE(r.trust.closed);
+  EXPECT_LT(r.trust.uncertainty_kmh, 0.5);
+  EXPECT_TRUE(has_event(loop.take_events(), LoopEvent::Kind::kTrustOpened, "ddc trust gate opened: uncertainty"));
+  EXPECT_EQ(loop.trust_ticks(), 4);
+  EXPECT_EQ(loop.trust_closed_ticks(), 2);
+}
+
+TEST(ControlLoop, WithoutATrustGateTheTickSaysSoAndNoGateEventComes) {
+  ControlLoop loop(controller_params(), safety_params(/*arm_on_activate=*/true), ddcnet::Ensemble(make_model(4)));
+  loop.set_initial_mode(Mode::kDdc);
+  loop.set_target(TargetProfile::constant(kTargetKmh, 20.0));
+  loop.start(0.0);
+  feed(loop, at(10), 2.0);
+  TickResult r = loop.tick(at(10));
+  feed(loop, at(20), r.predicted_kmh.front() + 5.0);
+  r = loop.tick(at(20));
+  ASSERT_TRUE(r.stepped);
+  EXPECT_FALSE(r.trust_enabled);
+  EXPECT_FALSE(r.trust.closed);
+  EXPECT_EQ(loop.trust_ticks(), 0);
+  EXPECT_EQ(loop.adaptation_text(), "off");
+  for (const LoopEvent& e : loop.take_events()) {
+    EXPECT_NE(e.kind, LoopEvent::Kind::kTrustClosed);
+    EXPECT_NE(e.kind, LoopEvent::Kind::kTrustOpened);
+  }
+}
+
 }  // namespace

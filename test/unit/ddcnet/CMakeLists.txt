@@ -13,13 +13,14 @@ add_executable(test_ddcnet
   test_refit.cpp
   test_ensemble_io.cpp
   test_arx.cpp
+  test_adapt.cpp
 )
 target_link_libraries(test_ddcnet PRIVATE ddcnet_core ddc_train_cli GTest::gtest_main ddc_warnings)
 gtest_discover_tests(test_ddcnet TEST_PREFIX "ddcnet." DISCOVERY_TIMEOUT 60)
 set(ddcnet_test_sources
   test_network.cpp test_stream.cpp test_model_io.cpp test_train.cpp test_optimizer.cpp
   test_cli.cpp test_closed_loop.cpp test_state_layout.cpp test_offset.cpp test_model_choice.cpp test_refit.cpp
-  test_ensemble_io.cpp test_arx.cpp)
+  test_ensemble_io.cpp test_arx.cpp test_adapt.cpp)
 
 # Separate binary: it replaces malloc to count heap allocations (glibc interposition), which
 # sanitizer builds (DDC_BUILD_FUZZERS) own themselves, so it is left out there.

@@ -53,13 +53,25 @@ struct TickResult {
   std::vector<double> predicted_kmh;  ///< ddc, spc, deepc: s_{t+1..t+N}; empty otherwise
   double loss = 0;                    ///< ddc: the optimized sequence's loss; spc/deepc: its tracking cost; 0 otherwise
   double solve_time_us = 0;           ///< wall time of Controller::step() [µs]; 0 if not stepped
+  /// Issue 12 (ddc mode, stepped; 0 otherwise): rms over the horizon of the ensemble members'
+  /// spread for the chosen plan [km/h] (0 for one network).
+  double spread_kmh = 0;
+  /// The trust gate's decision at this tick; trust_enabled false without a gate (or not ddc).
+  bool trust_enabled = false;
+  TrustDecision trust;
 };
 
 /// One thing that happened, for the node's log and diagnostics.
 struct LoopEvent {
   /// kScheduleDone: mode scheduled's budget is over and the loop switched itself to idle.
   /// kSolver: spc/deepc's QP did not converge and the previous plan was kept (a warning).
-  enum class Kind : std::uint8_t { kFault, kFaultCleared, kReleased, kArmed, kModeSwitched, kModel, kScheduleDone, kSolver };
+  /// kTrustClosed / kTrustOpened: ddc's trust gate closed (the command blends towards the
+  /// fallback) or opened again (back to full DDC); the text gives the uncertainty and bounds.
+  /// kAdaptation: ddc's online adaptation accepted or rejected an update (ddc.adapt.*).
+  enum class Kind : std::uint8_t {
+    kFault, kFaultCleared, kReleased, kArmed, kModeSwitched, kModel, kScheduleDone, kSolver,
+    kTrustClosed, kTrustOpened, kAdaptation
+  };
   Kind kind;
   std::string text;
 };
@@ -160,6 +172,15 @@ class ControlLoop {
   std::optional<double> schedule_elapsed_s(double now_s) const;
   /// Events since the last call, oldest first.
   std::vector<LoopEvent> take_events();
+  /// The DDC controller (mode ddc's), or null without a model.
+  const DdcController* ddc() const { return ddc_.get(); }
+  /// Issue 12: ticks ddc stepped with a trust gate since start(), and of those, ticks the gate
+  /// was closed after the tick.
+  long trust_ticks() const { return trust_ticks_; }
+  long trust_closed_ticks() const { return trust_closed_ticks_; }
+  /// Issue 12: "off", or the ddc online adaptation's counts since the controller's last reset
+  /// and its last reason (for the diagnostics).
+  std::string adaptation_text() const;
 
  private:
   control::Controller& controller(Mode mode);
@@ -171,6 +192,8 @@ class ControlLoop {
   /// Mode scheduled at a tick: the budget is over → idle (kScheduleDone), returns true.
   bool schedule_done(double now_s);
   void push(LoopEvent::Kind kind, std::string text) { events_.push_back({kind, std::move(text)}); }
+  /// Counts the gate's ticks and pushes kTrustClosed / kTrustOpened when its state changes.
+  void on_trust(const TrustDecision& decision);
 
   ControllerParams params_;
   control::Pid1 pid1_;
@@ -195,6 +218,8 @@ class ControlLoop {
   bool ramp_pending_ = false;          // safety_tick() still has ramp values to send
   std::vector<double> targets_;        // scratch: the target over the horizon
   std::vector<LoopEvent> events_;
+  bool trust_closed_ = false;          // the gate's state after the last ddc step (false after a reset)
+  long trust_ticks_ = 0, trust_closed_ticks_ = 0;
 };
 
 }  // namespace ddc::controller

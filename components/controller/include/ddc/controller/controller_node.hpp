@@ -16,6 +16,12 @@
 /// runs. Services `<node>/e_stop` and `<node>/rearm` (Trigger). With the default node name
 /// these are `controller/target`, `controller/status`, `controller/e_stop`, `controller/rearm`.
 ///
+/// Issue 12: `<node>/status` carries the ensemble's spread and the trust gate's state
+/// (spread_kmh, residual_kmh, uncertainty_kmh, trust_gate, fallback_weight); the diagnostics
+/// carry them too ("trust_gate", "uncertainty_kmh", "spread_kmh", "residual_kmh",
+/// "trust_closed_fraction", "adaptation"), are WARN while the gate is closed, and the log
+/// says when it closes (warn) and opens (info).
+///
 /// Parameters `mode` and `target_kmh` apply at run time (an on-set callback: ddc without a
 /// model is refused with the reason); the others are read at configure, so setting one while
 /// configured is refused ("cleanup and configure again").
@@ -108,6 +114,8 @@ class ControllerNode : public core::Node {
   std::shared_ptr<core::Timer> diagnostics_timer_;
   double last_solve_time_us_ = 0;
   double last_command_deg_ = 0;
+  /// The last ddc tick's result (spread, trust gate), for the diagnostics; reset at activate.
+  std::optional<TickResult> last_trust_;
 };
 
 }  // namespace ddc::controller

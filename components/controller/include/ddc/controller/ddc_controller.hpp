@@ -11,6 +11,7 @@
 #include "ddc/control/controller.hpp"
 #include "ddc/control/tick_interval.hpp"
 #include "ddc/controller/trust_gate.hpp"
+#include "ddc/ddcnet/adapt.hpp"
 #include "ddc/ddcnet/ensemble.hpp"
 #include "ddc/ddcnet/model.hpp"
 #include "ddc/ddcnet/offset_estimator.hpp"
@@ -18,6 +19,33 @@
 #include "ddc/ddcnet/state_history.hpp"
 
 namespace ddc::controller {
+
+/// Beyond the paper (issue 12 item 4, default off): fast online adaptation of the model in use
+/// during a run (ddcnet/adapt.hpp). Every period_s of controller time, on the rows this
+/// controller has stepped through (state, history and the command sent), the newest holdout_s
+/// are held out and the older rows of the newest window_s train a few bounded gradient steps
+/// from the current weights; the update is used only if it predicts the held-out rows better.
+/// reset() goes back to the model given at construction or set_model() (each run starts from
+/// the trained model).
+struct AdaptParams {
+  bool enabled = false;
+  double period_s = 1.0;    ///< controller time between updates [s] (> 0)
+  double window_s = 15.0;   ///< newest rows an update uses, training and held-out [s] (> holdout_s)
+  double holdout_s = 3.0;   ///< newest rows held out to validate the update [s] (> 0)
+  int min_known_steps = 3;  ///< a window counts with at least this many known target steps (1..horizon)
+  int min_windows = 5;      ///< fewer training or held-out windows → no update [windows] (≥ 1)
+  ddcnet::AdaptOptions options;  ///< steps, step size, step bound, acceptance margin
+  /// Throws control::ControlError "ddc.adapt.<name> = <value>: must be …".
+  void validate() const;
+};
+
+/// What the online adaptation did since the last reset().
+struct AdaptationStats {
+  long attempts = 0;   ///< updates trained and validated
+  long accepted = 0;   ///< of those, used
+  long skipped = 0;    ///< due, but too few windows (a run's first seconds, after a gap)
+  std::string last;    ///< the last attempt's reason (ddcnet::AdaptResult::reason), or ""
+};
 
 /// Everything the DDC mode is configured with.
 struct DdcParams {
@@ -39,6 +67,8 @@ struct DdcParams {
   /// Beyond the paper (issue 12, default off): the trust gate that blends towards a PI through
   /// the model's steady-state inverse while the model is unsure (trust_gate.hpp).
   TrustParams trust;
+  /// Beyond the paper (issue 12, default off): fast online adaptation (AdaptParams).
+  AdaptParams adapt;
 };
 
 /// Runs ddcnet::DdcOptimizer once per tick on the measured state and the target profile and
@@ -98,6 +128,14 @@ class DdcController final : public control::Controller {
   int ensemble_size() const { return model_.size(); }
 
   const Solution& last_solution() const { return solution_; }
+  /// The parameters this controller was built with.
+  const DdcParams& params() const { return params_; }
+  /// Issue 12: a trust gate is on (ddc.trust.enabled).
+  bool trust_enabled() const { return trust_.has_value(); }
+  /// Issue 12: the online adaptation since the last reset() (all 0 when off).
+  const AdaptationStats& adaptation() const { return adaptation_; }
+  /// The model the optimizer uses now (with adaptation: possibly an adapted one).
+  const ddcnet::Ensemble& model() const { return model_; }
   /// N of the current model [ticks].
   int horizon() const { return model_.shape().horizon; }
   /// The state the current model takes: 4 measured values, then its history.
@@ -112,7 +150,11 @@ class DdcController final : public control::Controller {
 
   // The current model and the params are kept so reset() can rebuild the optimizer: its own
   // reset() forgets the warm start but does not restart the generator.
+  /// Online adaptation after the tick's command (params_.adapt.enabled).
+  void adapt_if_due(double time_s);
+
   ddcnet::Ensemble model_;  // one member = the paper's single model
+  ddcnet::Ensemble base_model_;  // the model reset() returns to (adaptation changes model_)
   DdcParams params_;
   ddcnet::DdcOptimizer optimizer_;
   ddcnet::StateHistory history_;
@@ -122,6 +164,9 @@ class DdcController final : public control::Controller {
   control::TickInterval ticks_{"ddc"};
   std::vector<double> target_buffer_;  // horizon(), for profiles shorter than the horizon
   Solution solution_;
+  std::vector<ddcnet::StreamRow> rows_;  // adaptation: the rows stepped through, newest last
+  std::optional<double> last_adapt_s_;   // time of the last due update
+  AdaptationStats adaptation_;
 };
 
 }  // namespace ddc::controller
