@@ -6,3 +6,11 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(bench_ddcnet.cpp PROPERTIES
     COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-null-dereference")
 endif()
+
+# bench_robust: issue 12's training, online adaptation and the controller step of its options.
+add_executable(bench_robust bench_robust.cpp)
+target_link_libraries(bench_robust PRIVATE controller_core benchmark::benchmark ddc_warnings)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(bench_robust.cpp PROPERTIES
+    COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-null-dereference")
+endif()

@@ -32,6 +32,20 @@ Msg decode(const std::string& where, const mcap::Message& m) {
   return out;
 }
 
+/// controller/status from a session recorded before issue 12 appended its five fields: such a
+/// sample is the older prefix of today's, so it decodes with them zero (gate off, no spread).
+ddc_msgs::msg::ControllerStatus decode_status(const std::string& where, const mcap::Message& m) {
+  try {
+    return decode<ddc_msgs::msg::ControllerStatus>(where, m);
+  } catch (const RecorderError&) {
+    // spread, residual, uncertainty (3 f64), trust_gate (u8), 7 bytes of alignment, fallback_weight (f64)
+    constexpr std::size_t kAppendedBytes = 3 * 8 + 1 + 7 + 8;
+    mcap::Message older = m;
+    older.data.resize(m.data.size() + kAppendedBytes, 0);
+    return decode<ddc_msgs::msg::ControllerStatus>(where, older);
+  }
+}
+
 double number(const mcap::Metadata& meta, const std::string& key, const std::string& path) {
   const auto it = meta.metadata.find(key);
   if (it == meta.metadata.end()) throw RecorderError(path + ": ddc_session metadata has no '" + key + "'");
@@ -77,7 +91,7 @@ McapStream stream_from_mcap(const std::string& path) {
           } else if (c.topic == "controller/target") {
             builder.on_target(from_msg(decode<ddc_msgs::msg::ControllerTarget>(where, m)));
           } else if (c.topic == "controller/status") {
-            builder.on_status(from_msg(decode<ddc_msgs::msg::ControllerStatus>(where, m)));
+            builder.on_status(from_msg(decode_status(where, m)));
           } else if (c.topic == "musashi/joint_command") {
             const auto row = builder.on_command(from_msg(decode<ddc_msgs::msg::JointCommand>(where, m)), origin);
             if (row) {

@@ -93,6 +93,11 @@ std::string csv_line(std::int64_t receive_ns, const ControllerStatusSample& s) {
       .add(joined(s.predicted_kmh))
       .add(s.loss)
       .add(s.solve_time_us)
+      .add(s.spread_kmh)
+      .add(s.residual_kmh)
+      .add(s.uncertainty_kmh)
+      .add(std::to_string(s.trust_gate))
+      .add(s.fallback_weight)
       .str();
 }
 

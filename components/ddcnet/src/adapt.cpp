@@ -19,6 +19,9 @@ std::string number(double value) {
   return buffer;
 }
 
+/// Halvings of a step that does not lower the training loss before the update stops.
+constexpr int kBacktracks = 4;
+
 void check_fits(const Ensemble& model, const MaskedWindows& w, const char* what) {
   const NetworkShape& shape = model.shape();
   if (w.windows() == 0) throw TrainError(std::string("adapt: no ") + what + " windows");
@@ -112,27 +115,44 @@ AdaptResult adapt(const Ensemble& current, const MaskedWindows& train, const Mas
     const Eigen::MatrixXd y_target =
         member.standardize_outputs(network_targets(member.shape(), train.inputs, member_targets));
     Eigen::MatrixXd dy;
+    // L = Σ mask (y − t)² / Σ mask on the standardized outputs.
+    const auto loss = [&](Net& n) {
+      return (n.forward(x, Mode::kEval) - y_target).cwiseProduct(train.mask).squaredNorm() / train.known();
+    };
+    double current_loss = loss(net);
     for (int step = 0; step < options.steps; ++step) {
       // Evaluation mode: batch norm keeps its running statistics (a batch of a few seconds
       // of one operating point must not become the normalization).
       const Eigen::MatrixXd& y = net.forward(x, Mode::kEval);
-      // L = Σ mask (y − t)² / Σ mask  →  dL/dy = 2 mask (y − t) / Σ mask
+      // dL/dy = 2 mask (y − t) / Σ mask
       dy = (y - y_target).cwiseProduct(train.mask) * (2.0 / train.known());
       net.backward(dy);
-      const Net::Gradient& g = net.gradient();
+      const Net::Gradient g = net.gradient();
       double norm2 = 0;
       for (std::size_t l = 0; l < g.weight.size(); ++l) {
         norm2 += g.weight[l].squaredNorm() + g.bias[l].squaredNorm() + g.gamma[l].squaredNorm();
       }
       const double norm = std::sqrt(norm2);
       if (!std::isfinite(norm) || norm == 0) break;
-      // Δθ = −lr g, scaled down so that ‖Δθ‖ ≤ max_step_norm.
-      const double scale = std::min(options.learning_rate, options.max_step_norm / norm);
-      std::vector<Net::Layer>& layers = net.layers();
-      for (std::size_t l = 0; l < layers.size(); ++l) {
-        layers[l].weight -= scale * g.weight[l];
-        layers[l].bias -= scale * g.bias[l];
-        if (layers[l].batch_norm()) layers[l].gamma -= scale * g.gamma[l];
+      // Δθ = −lr g, scaled down so that ‖Δθ‖ ≤ max_step_norm; halved (up to kBacktracks
+      // times) until the training loss falls, so a step never makes the fit worse.
+      double scale = std::min(options.learning_rate, options.max_step_norm / norm);
+      const std::vector<Net::Layer> before = net.layers();
+      bool improved = false;
+      for (int attempt = 0; attempt <= kBacktracks && !improved; ++attempt, scale *= 0.5) {
+        std::vector<Net::Layer>& layers = net.layers();
+        for (std::size_t l = 0; l < layers.size(); ++l) {
+          layers[l].weight = before[l].weight - scale * g.weight[l];
+          layers[l].bias = before[l].bias - scale * g.bias[l];
+          if (layers[l].batch_norm()) layers[l].gamma = before[l].gamma - scale * g.gamma[l];
+        }
+        const double trial = loss(net);
+        improved = std::isfinite(trial) && trial < current_loss;
+        if (improved) current_loss = trial;
+      }
+      if (!improved) {
+        net.layers() = before;
+        break;
       }
     }
     adapted.emplace_back(member.shape(), member.standardization(), net.params(), member.metadata());

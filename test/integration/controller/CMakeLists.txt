@@ -1,4 +1,4 @@
-# Controller node integration tests over loopback DDS in sim time (in-process node, domains 170–178, 200–202, 215–216).
+# Controller node integration tests over loopback DDS in sim time (in-process node, domains 170–178, 200–202, 215–216, 220–221).
 add_executable(test_integration_controller
   test_controller_node.cpp
 )

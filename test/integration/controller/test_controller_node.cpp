@@ -54,6 +54,9 @@ constexpr int kScheduledConfigureDomain = 202;
 // Ensembles (issue 7 item 5): domains 215–216.
 constexpr int kEnsembleDomain = 215;
 constexpr int kEnsembleConfigureDomain = 216;
+// Issue 12 (the trust gate and the ensemble spread on the stack): domains 220–221.
+constexpr int kTrustDomain = 220;
+constexpr int kNoTrustDomain = 221;
 
 constexpr std::int64_t kStepNs = 20'000'000;  // the test's sim step: one safety period
 constexpr double kStepS = 0.02;
@@ -788,6 +791,86 @@ TEST(ControllerNode, AnEnsembleModelFileDrivesDdcModeAndTrainerModelMaySwapInAno
     EXPECT_EQ(s.mode(), "ddc");
     EXPECT_EQ(s.predicted_kmh().size(), static_cast<std::size_t>(kHorizon));
   }
+  std::remove(file.c_str());
+}
+
+/// The controller's status in @p a, if any.
+const diagnostic_msgs::msg::DiagnosticStatus* controller_status(const DiagnosticArray& a) {
+  for (const auto& s : a.status()) {
+    if (s.name() == "controller") return &s;
+  }
+  return nullptr;
+}
+
+// Issue 12: with a trust gate whose bound every real uncertainty exceeds, the node's status
+// says the gate is closed with the spread and uncertainty it measured, the diagnostics turn
+// WARN and say so; the online adaptation reports what it did.
+TEST(ControllerNode, TrustGateStateAndEnsembleSpreadAreInStatusAndDiagnostics) {
+  namespace StatusConst = ddc_msgs::msg::ControllerStatus_Constants;
+  const std::string file = testing::TempDir() + "/controller_trust_it.ddcnet";
+  ddcnet::save_ensemble(train_tiny_ensemble(3), file);
+  Rig rig(kTrustDomain, {param("mode", std::string("ddc")), param("target_kmh", kTargetKmh),
+                         param("arm_on_activate", true), param("model_file", file),
+                         param("ddc.trust.enabled", true), param("ddc.trust.close_above_kmh", 2e-6),
+                         param("ddc.trust.open_below_kmh", 1e-6), param("ddc.adapt.enabled", true)});
+  rig.bring_up();
+  if (testing::Test::HasFatalFailure()) return;
+  rig.run_for(0.4);
+  const double ddc_from = rig.now_s();
+  rig.run_for(8.0);  // 40 control ticks: the gate closes, adaptation gets its first rows
+  ASSERT_TRUE(eventually([&] { return rig.status_after(ddc_from + 7.6).size() >= 1; }));
+  int closed = 0;
+  double max_spread = 0;
+  for (const ControllerStatus& s : rig.status_after(ddc_from)) {
+    ASSERT_EQ(s.mode(), "ddc");
+    EXPECT_NE(s.trust_gate(), StatusConst::TRUST_OFF);
+    max_spread = std::max(max_spread, s.spread_kmh());
+    if (s.trust_gate() == StatusConst::TRUST_CLOSED) {
+      ++closed;
+      EXPECT_GT(s.uncertainty_kmh(), 0.0);
+      EXPECT_GE(s.fallback_weight(), 0.0);
+      EXPECT_LE(s.fallback_weight(), 1.0);
+    }
+  }
+  EXPECT_GT(max_spread, 0.0) << "three members that were trained with different seeds never disagreed";
+  EXPECT_GT(closed, 0) << "the gate never closed on controller/status";
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    const auto* s = controller_status(a);
+    return s != nullptr && s->level() == Level::WARN && s->message().find("trust gate closed") != std::string::npos &&
+           test::diagnostic_value(*s, "trust_gate").rfind("closed", 0) == 0 &&
+           test::diagnostic_value(*s, "trust_closed_fraction") != "n/a";
+  }, 10s)) << "the diagnostics do not say the trust gate is closed";
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    const auto* s = controller_status(a);
+    return s != nullptr && test::diagnostic_value(*s, "adaptation").find("updates accepted") != std::string::npos;
+  }, 10s)) << "the diagnostics do not report the online adaptation";
+  std::remove(file.c_str());
+}
+
+TEST(ControllerNode, WithoutATrustGateStatusSaysOffAndCarriesTheSpread) {
+  namespace StatusConst = ddc_msgs::msg::ControllerStatus_Constants;
+  const std::string file = testing::TempDir() + "/controller_no_trust_it.ddcnet";
+  ddcnet::save_ensemble(train_tiny_ensemble(3), file);
+  Rig rig(kNoTrustDomain, {param("mode", std::string("ddc")), param("target_kmh", kTargetKmh),
+                           param("arm_on_activate", true), param("model_file", file)});
+  rig.bring_up();
+  if (testing::Test::HasFatalFailure()) return;
+  rig.run_for(0.4);
+  const double ddc_from = rig.now_s();
+  rig.run_for(2.0);
+  ASSERT_TRUE(eventually([&] { return rig.status_after(ddc_from + 1.6).size() >= 1; }));
+  double max_spread = 0;
+  for (const ControllerStatus& s : rig.status_after(ddc_from)) {
+    EXPECT_EQ(s.trust_gate(), StatusConst::TRUST_OFF);
+    EXPECT_EQ(s.fallback_weight(), 0.0);
+    max_spread = std::max(max_spread, s.spread_kmh());
+  }
+  EXPECT_GT(max_spread, 0.0);
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    const auto* s = controller_status(a);
+    return s != nullptr && s->level() == Level::OK && test::diagnostic_value(*s, "trust_gate") == "off" &&
+           test::diagnostic_value(*s, "adaptation") == "off";
+  }, 10s)) << "the diagnostics do not say the gate and the adaptation are off";
   std::remove(file.c_str());
 }
 

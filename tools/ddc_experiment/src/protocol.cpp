@@ -460,6 +460,14 @@ ExperimentResult run_experiment(const ExperimentSetup& setup, const std::string&
       }
       run.metrics = compute_metrics(run.episode, std::string(controller->name()), target,
                                     config.bands);
+      if (is_ddc && ddc_params.adapt.enabled) {
+        // Issue 12 item 4: what the online adaptation did during this run (the next run's
+        // reset() starts again from the trained model).
+        const controller::AdaptationStats& a = ddc.adaptation();
+        say(progress, "run " + run.name + ": online adaptation " + std::to_string(a.accepted) + " of " +
+                          std::to_string(a.attempts) + " updates accepted, " + std::to_string(a.skipped) +
+                          " skipped; last " + a.last);
+      }
       if (is_ddc && ddc_params.trust.enabled && ticks > 0) {
         run.metrics.trust_closed_fraction = static_cast<double>(closed_ticks) / static_cast<double>(ticks);
       }

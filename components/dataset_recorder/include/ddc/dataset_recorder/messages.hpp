@@ -28,8 +28,9 @@ inline ControllerTargetSample from_msg(const ddc_msgs::msg::ControllerTarget& m)
   return {stamp_ns(m.stamp()), m.profile(), m.values()};
 }
 inline ControllerStatusSample from_msg(const ddc_msgs::msg::ControllerStatus& m) {
-  return {stamp_ns(m.stamp()), m.mode(), m.target_kmh(), m.speed_kmh(), m.command_deg(), m.predicted_kmh(),
-          m.loss(), m.solve_time_us()};
+  return {stamp_ns(m.stamp()), m.mode(),         m.target_kmh(),   m.speed_kmh(),       m.command_deg(),
+          m.predicted_kmh(),    m.loss(),         m.solve_time_us(), m.spread_kmh(),      m.residual_kmh(),
+          m.uncertainty_kmh(),  m.trust_gate(),   m.fallback_weight()};
 }
 
 }  // namespace ddc::dataset_recorder

@@ -67,6 +67,12 @@ struct ControllerStatusSample {
   std::vector<double> predicted_kmh;
   double loss = 0;
   double solve_time_us = 0;
+  // Issue 12: the ensemble's spread and the trust gate (ControllerStatus; 0 = off/none).
+  double spread_kmh = 0;
+  double residual_kmh = 0;
+  double uncertainty_kmh = 0;
+  std::uint8_t trust_gate = 0;  ///< ddc_msgs::msg::ControllerStatus_Constants::TRUST_*
+  double fallback_weight = 0;
 };
 
 /// The recorded topics, in the order of kTopics.
@@ -87,7 +93,8 @@ inline constexpr std::array<TopicInfo, kTopicCount> kTopics = {{
     {"musashi/joint_command", "joint_command.csv", "receive_time_ns,sample_time_ns,names,position_deg"},
     {"controller/target", "controller_target.csv", "receive_time_ns,sample_time_ns,profile,values"},
     {"controller/status", "controller_status.csv",
-     "receive_time_ns,sample_time_ns,mode,target_kmh,speed_kmh,command_deg,predicted_kmh,loss,solve_time_us"},
+     "receive_time_ns,sample_time_ns,mode,target_kmh,speed_kmh,command_deg,predicted_kmh,loss,solve_time_us,"
+     "spread_kmh,residual_kmh,uncertainty_kmh,trust_gate,fallback_weight"},
 }};
 
 inline const TopicInfo& topic_info(Topic topic) { return kTopics[static_cast<std::size_t>(topic)]; }

@@ -52,7 +52,9 @@ struct AdaptOptions {
   /// Step size of plain gradient descent on the masked MSE in standardized output units (> 0).
   double learning_rate = 0.1;
   /// Bound on each step: the change of one member's parameters has L2 norm ≤ this (> 0). Few
-  /// small steps from the current weights cannot move far from what 60 s of data taught.
+  /// small steps from the current weights cannot move far from what 60 s of data taught. A
+  /// step that does not lower the training loss is halved (up to 4 times), else the member's
+  /// update stops there.
   double max_step_norm = 0.1;
   /// Accept when candidate_mse < (1 − margin) · current_mse, on the held-out windows ([0, 1)).
   double margin = 0.0;
