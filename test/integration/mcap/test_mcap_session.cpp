@@ -143,18 +143,36 @@ class ReaderTopics : public eprosima::fastdds::dds::DomainParticipantListener {
  public:
   void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant*,
                                eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
-    if (info.status != eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER) return;
+    using Info = eprosima::fastrtps::rtps::ReaderDiscoveryInfo;
     std::lock_guard lock(mutex_);
-    topics_.insert(info.info.topicName().to_string());
+    if (info.status == Info::DISCOVERED_READER) topics_.insert(info.info.topicName().to_string());
+    if (info.status == Info::REMOVED_READER) removed_readers_.insert(info.info.topicName().to_string());
+  }
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    if (info.status != Info::REMOVED_PARTICIPANT && info.status != Info::DROPPED_PARTICIPANT) return;
+    std::lock_guard lock(mutex_);
+    removed_participants_.insert(info.info.m_participantName.to_string());
   }
   bool has(const std::string& dds_topic) const {
     std::lock_guard lock(mutex_);
     return topics_.count(dds_topic) != 0;
   }
+  bool reader_removed(const std::string& dds_topic) const {
+    std::lock_guard lock(mutex_);
+    return removed_readers_.count(dds_topic) != 0;
+  }
+  bool participant_removed(const std::string& name) const {
+    std::lock_guard lock(mutex_);
+    return removed_participants_.count(name) != 0;
+  }
 
  private:
   mutable std::mutex mutex_;
   std::set<std::string> topics_;
+  std::set<std::string> removed_readers_;
+  std::set<std::string> removed_participants_;
 };
 
 /// The stamps [ns] of the joint_command rows of @p session_dir (column 1, sample_time_ns).
@@ -166,12 +184,7 @@ std::vector<std::int64_t> command_stamps(const std::string& session_dir) {
   return out;
 }
 
-// DISABLED: in the host network namespace its last check (the recorder's joint_command reader
-// is gone after cleanup) failed in about half the runs, even with a 30 s bound, while every check
-// before it passed; inside a private namespace it passed every run. Cause not found yet (a
-// reader of the recording participant that outlives cleanup would be a recorder bug). Run it
-// with --gtest_also_run_disabled_tests.
-TEST(McapSession, DISABLED_ReadersLiveFromConfigureSoEachActivateRecordsFromItsFirstSample) {
+TEST(McapSession, ReadersLiveFromConfigureSoEachActivateRecordsFromItsFirstSample) {
   // The recording participant and its readers are made at configure: a writer matches them while
   // the recorder is inactive, nothing it sends then is recorded, and what it sends right after an
   // activate is (no discovery after the activate). A `<node>/transition_event` found while
@@ -264,8 +277,16 @@ TEST(McapSession, DISABLED_ReadersLiveFromConfigureSoEachActivateRecordsFromItsF
 
   // Cleanup: the recording participant goes with its readers.
   ASSERT_TRUE(node->trigger(core::Transition::Cleanup).succeeded());
-  EXPECT_TRUE(test::eventually([&] { return command.matched_subscriptions() == 1; }, test::kDiscoveryTimeout))
+  // Asked of discovery, not of the feed's writer: Fast DDS 2.9.1 does not always unmatch a writer
+  // from a reader of a deleted participant of the same process (the writer's own
+  // publication-matched status stays at 2 in about half the runs, while its participant has
+  // seen the reader and then the participant removed; later releases unmatch same-process
+  // participants on deletion, eProsima/Fast-DDS#4817).
+  EXPECT_TRUE(test::eventually([&] { return readers.reader_removed(core::dds_topic_name("musashi/joint_command")); },
+                               test::kDiscoveryTimeout))
       << "the recorder's joint_command reader outlived cleanup";
+  EXPECT_TRUE(test::eventually([&] { return readers.participant_removed("recorder_recording"); }, test::kDiscoveryTimeout))
+      << "the recorder's recording participant outlived cleanup";
 }
 
 }  // namespace
