@@ -14,6 +14,7 @@ add_library(controller_core
   src/safety.cpp
   src/target_profile.cpp
   src/trust_gate.cpp
+  src/active_explorer.cpp
 )
 target_include_directories(controller_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(controller_core PUBLIC cxx_std_20)

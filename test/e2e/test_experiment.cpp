@@ -411,6 +411,57 @@ TEST(Experiment, AStructuredModelWithATrustGateIsSavedComparedAndReported) {
             std::string::npos);
 }
 
+TEST(Experiment, ActiveAcquisitionSpendsTheBudgetsLastPartNearTheTargetsAndReportsCoverageBeforeAndAfter) {
+  // Issue 12 item 3: the same 60 s; the first 40 s scheduled, a model of them, then dwells at
+  // the levels near run.targets_kmh where it disagrees most; the stream's targets say so.
+  const Scratch scratch("active");
+  const fs::path& dir = scratch.path();
+  const std::string common = "run --no-plots --epochs 2 --seed 5";
+  const Outcome o = run(common + " --overlay " DDC_CONFIG_DIR "/robust/active.yaml --out " + (dir / "a").string(), dir);
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_NE(o.err.find("active exploration: model of the first 40.0 s"), std::string::npos) << o.err;
+  const YAML::Node active = YAML::LoadFile((dir / "a" / "exploration_active.yaml").string());
+  EXPECT_DOUBLE_EQ(active["switch_s"].as<double>(), 40.0);
+  ASSERT_EQ(active["candidates"].size(), 10u);  // 5 levels within +-20 % of 5 and of 10 km/h
+  ASSERT_EQ(active["dwells"].size(), 4u);       // 20 s in dwells of 5 s
+  std::set<double> candidates;
+  for (const auto& c : active["candidates"]) {
+    const double level = c["level_kmh"].as<double>();
+    EXPECT_TRUE((level >= 4.0 - 1e-9 && level <= 6.0 + 1e-9) || (level >= 8.0 - 1e-9 && level <= 12.0 + 1e-9)) << level;
+    EXPECT_GE(c["spread_kmh"].as<double>(), 0.0);
+    candidates.insert(level);
+  }
+  const auto rows = ddc::ddcnet::read_stream_csv((dir / "a" / "exploration.csv").string());
+  ASSERT_EQ(rows.size(), kExplorationRows);
+  for (const auto& row : rows) {
+    if (row.time_s < 40.0 - 1e-9) continue;
+    EXPECT_TRUE(candidates.count(row.target_kmh)) << "t = " << row.time_s << ": target " << row.target_kmh;
+  }
+  // Before: the first part's 200 rows; after: all 300.
+  const YAML::Node before = YAML::LoadFile((dir / "a" / "exploration_coverage_before_active.yaml").string());
+  const YAML::Node after = YAML::LoadFile((dir / "a" / "exploration_coverage.yaml").string());
+  EXPECT_EQ(before["rows"].as<long>(), 200);
+  EXPECT_EQ(after["rows"].as<long>(), static_cast<long>(kExplorationRows));
+  EXPECT_EQ(after["exploration_mode"].as<std::string>(), "scheduled + active");
+  // The first 40 s are the scheduled exploration's: the same rows as without the active part.
+  const Outcome plain = run(common + " --overlay " DDC_CONFIG_DIR "/ddc_best.yaml --out " + (dir / "p").string(), dir);
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  const auto plain_rows = ddc::ddcnet::read_stream_csv((dir / "p" / "exploration.csv").string());
+  ASSERT_EQ(plain_rows.size(), rows.size());
+  std::size_t same = 0;
+  while (same < rows.size() && rows[same].command_deg == plain_rows[same].command_deg) ++same;
+  // (The schedule is the same one, cut at 40 s instead of 60 s.)
+  EXPECT_GE(same, 200u) << "the first part differs from the scheduled exploration at row " << same;
+  EXPECT_LT(same, rows.size()) << "the active part changed nothing";
+  // Refused where it cannot work, naming the keys.
+  const std::string one = (dir / "one.yaml").string();
+  std::ofstream(one) << "ddc_experiment:\n  ros__parameters:\n    exploration:\n      mode: scheduled\n"
+                        "      active:\n        enabled: true\n";
+  const Outcome refused = run(common + " --overlay " + one + " --out " + (dir / "x").string(), dir);
+  EXPECT_NE(refused.status, 0);
+  EXPECT_NE(refused.err.find("training.ensemble_members = 1"), std::string::npos) << refused.err;
+}
+
 TEST(Family, BarTableCountsThePlantsWhereTheWorstSeedMeetsTheBar) {
   // Hand-made rows: plant "a" meets the bar (worst 3 s ≤ min(PID1 4 s, 1.2 × 3 s) at both
   // cells, 5 % overshoot); plant "b" misses it (one seed never converges at 10 km/h).

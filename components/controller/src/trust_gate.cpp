@@ -28,25 +28,6 @@ void require(bool ok, const char* name, double value, const char* condition) {
   }
 }
 
-// Inputs of the steady state at speed v under constant command c, one column per command.
-Eigen::MatrixXd steady_inputs(const ddcnet::NetworkShape& shape, double speed_kmh,
-                              const Eigen::VectorXd& commands_deg) {
-  const ddcnet::StateLayout& layout = shape.state_layout;
-  Eigen::MatrixXd x(shape.input_size(), commands_deg.size());
-  for (Eigen::Index j = 0; j < commands_deg.size(); ++j) {
-    const double c = commands_deg(j);
-    Eigen::Index i = 0;
-    x(i++, j) = speed_kmh;  // velocity
-    x(i++, j) = 0.0;        // acceleration
-    x(i++, j) = c;          // ankle angle: at rest it follows the command
-    x(i++, j) = 0.0;        // ankle velocity
-    for (int k = 0; k < layout.past_commands; ++k) x(i++, j) = c;
-    for (int k = 0; k < layout.past_speeds; ++k) x(i++, j) = speed_kmh;
-    while (i < shape.input_size()) x(i++, j) = c;  // the horizon's commands
-  }
-  return x;
-}
-
 }  // namespace
 
 void TrustParams::validate() const {
@@ -68,13 +49,31 @@ void TrustParams::validate() const {
           "fallback_max_integral_kmh", fallback_max_integral_kmh, ">= 0");
 }
 
+Eigen::MatrixXd steady_state_inputs(const ddcnet::NetworkShape& shape, double speed_kmh,
+                              const Eigen::VectorXd& commands_deg) {
+  const ddcnet::StateLayout& layout = shape.state_layout;
+  Eigen::MatrixXd x(shape.input_size(), commands_deg.size());
+  for (Eigen::Index j = 0; j < commands_deg.size(); ++j) {
+    const double c = commands_deg(j);
+    Eigen::Index i = 0;
+    x(i++, j) = speed_kmh;  // velocity
+    x(i++, j) = 0.0;        // acceleration
+    x(i++, j) = c;          // ankle angle: at rest it follows the command
+    x(i++, j) = 0.0;        // ankle velocity
+    for (int k = 0; k < layout.past_commands; ++k) x(i++, j) = c;
+    for (int k = 0; k < layout.past_speeds; ++k) x(i++, j) = speed_kmh;
+    while (i < shape.input_size()) x(i++, j) = c;  // the horizon's commands
+  }
+  return x;
+}
+
 SteadyStateInverse::SteadyStateInverse(double u_min_deg, double u_max_deg)
     : u_min_deg_(u_min_deg), u_max_deg_(u_max_deg) {}
 
 double SteadyStateInverse::command_for(const ddcnet::Ensemble& model, double speed_kmh) const {
   const ddcnet::NetworkShape& shape = model.shape();
   const auto mismatch = [&](const Eigen::VectorXd& c) {
-    const Eigen::MatrixXd s = model.predict(steady_inputs(shape, speed_kmh, c));
+    const Eigen::MatrixXd s = model.predict(steady_state_inputs(shape, speed_kmh, c));
     return Eigen::VectorXd(s.row(s.rows() - 1).transpose().array() - speed_kmh);
   };
   const Eigen::VectorXd grid = Eigen::VectorXd::LinSpaced(kGridPoints, u_min_deg_, u_max_deg_);

@@ -9,6 +9,7 @@ add_executable(test_controller
   test_predictive_mode.cpp
   test_trust_gate.cpp
   test_online_adaptation.cpp
+  test_active_explorer.cpp
 )
 target_compile_definitions(test_controller PRIVATE DDC_CONFIG_DIR="${DDC_CONFIG_DIR}")
 target_link_libraries(test_controller PRIVATE controller_core GTest::gtest_main ddc_warnings)

@@ -103,6 +103,23 @@ ExperimentConfig declare_experiment_config(core::ParameterStore& store) {
       real(store, "exploration.schedule.level_start_deg_per_kmh",
            c.exploration_level_start_deg_per_kmh, 0.0, 10.0,
            "scheduled exploration: command restart at a level, per km/h above initial [deg]");
+  {
+    controller::ActiveAcquisitionParams& a = c.exploration_active;
+    core::ParameterDescriptor d = describe("exploration.active.enabled", core::ParameterType::Bool,
+                                           "beyond the paper (issue 12): the budget's last part where the ensemble disagrees");
+    store.declare(std::move(d), a.enabled);
+    a.enabled = store.get_as<bool>("exploration.active.enabled");
+    a.fraction = real(store, "exploration.active.fraction", a.fraction, 0.01, 0.99,
+                      "active exploration: share of the budget, at its end");
+    a.levels_per_target = static_cast<int>(integer(store, "exploration.active.levels_per_target", a.levels_per_target,
+                                                   1, 100, "active exploration: candidate levels per run target"));
+    a.neighborhood = real(store, "exploration.active.neighborhood", a.neighborhood, 0.0, 0.99,
+                          "active exploration: candidates within +- this fraction of each target");
+    a.dwell_s = real(store, "exploration.active.dwell_s", a.dwell_s, 0.2, 600.0,
+                     "active exploration: length of one dwell at a chosen level [s]");
+    a.probes = static_cast<int>(integer(store, "exploration.active.probes", a.probes, 1, 10000,
+                                        "active exploration: probe command sequences per candidate"));
+  }
   c.run_duration_s = real(store, "run.duration_s", c.run_duration_s, 1.0, 3600.0,
                           "length of each evaluation run [s]");
   c.targets_kmh = reals(store, "run.targets_kmh", c.targets_kmh, 0.1, 60.0,
@@ -174,6 +191,21 @@ ExperimentConfig declare_experiment_config(core::ParameterStore& store) {
   c.tune_noise_realisations = static_cast<int>(
       integer(store, "tune.noise_realisations", c.tune_noise_realisations, 1, 100,
               "plant-noise realisations each gain set is scored on (mean cost)"));
+  c.exploration_active.targets_kmh = c.targets_kmh;
+  if (c.exploration_active.enabled) {
+    if (c.exploration_mode != "scheduled") {
+      throw core::ParameterError("exploration.active.enabled with exploration.mode = '" + c.exploration_mode +
+                                 "': the active part follows the scheduled exploration (mode scheduled)");
+    }
+    if (c.ensemble_members < 2) {
+      throw core::ParameterError("exploration.active.enabled with training.ensemble_members = " +
+                                 std::to_string(c.ensemble_members) +
+                                 ": the active part needs the spread of an ensemble of at least 2");
+    }
+    if (c.refit.enabled) {
+      throw core::ParameterError("exploration.active.enabled with refit.enabled: not supported together");
+    }
+  }
   if (c.run_duration_s <= c.oscillation.window_s) {
     throw core::ParameterError("tune.oscillation_window_s = " +
                                std::to_string(c.oscillation.window_s) +

@@ -14,6 +14,7 @@
 #include "ddc/control/coverage.hpp"
 #include "ddc/control/random_explorer.hpp"
 #include "ddc/control/scheduled_explorer.hpp"
+#include "ddc/controller/active_explorer.hpp"
 #include "ddc/controller/ddc_controller.hpp"
 #include "ddc/ddcnet/ensemble.hpp"
 #include "ddc/ddcnet/model.hpp"
@@ -34,6 +35,7 @@ constexpr std::uint64_t kExplorerStream = 2;
 constexpr std::uint64_t kTrainingStream = 3;
 constexpr std::uint64_t kOptimizerStream = 4;
 constexpr std::uint64_t kScheduleStream = 5;
+constexpr std::uint64_t kAcquisitionStream = 6;
 constexpr std::uint64_t kRefitStream = 300;  // + target index
 constexpr std::uint64_t kEvaluationPlantStream = 100;
 constexpr std::uint64_t kTuningPlantStream = 200;
@@ -94,6 +96,104 @@ ddcnet::NetworkShape network_shape(const ExperimentConfig& config) {
   shape.state_dim = shape.state_layout.state_dim();
   shape.output_mode = config.delta_output ? ddcnet::OutputMode::kDelta : ddcnet::OutputMode::kAbsolute;
   return shape;
+}
+
+/// What the exploration's data covers, by speed band and command bin (issue 7).
+control::Coverage stream_coverage(const std::vector<ddcnet::StreamRow>& rows, const ExperimentConfig& config) {
+  std::vector<double> speeds, commands;
+  for (const ddcnet::StreamRow& row : rows) {
+    speeds.push_back(row.velocity_kmh);
+    commands.push_back(row.command_deg);
+  }
+  control::CoverageParams params;
+  params.horizon = config.horizon;
+  params.history_ticks = std::max(config.past_commands, config.past_speeds);
+  return control::coverage(speeds, commands, params);
+}
+
+std::string coverage_line(const std::string& what, const control::Coverage& coverage, const std::string& file) {
+  std::ostringstream line;
+  const control::Histogram& w = coverage.window_speed_kmh;
+  line << what << ": " << coverage.windows << " windows by speed band [km/h]";
+  for (std::size_t i = 0; i < w.counts.size(); ++i) {
+    line << ' ' << format_number(w.edges[i]) << '-' << format_number(w.edges[i + 1]) << ':' << w.counts[i];
+  }
+  line << " above:" << w.above << " -> " << file;
+  return line.str();
+}
+
+/// The model DDC would use, trained on @p stream with the experiment's training (an ensemble
+/// of training.ensemble_members; the ARX part first when training.arx).
+ddcnet::Ensemble train_like_the_experiment(const std::vector<ddcnet::StreamRow>& stream, const ExperimentConfig& config,
+                                           const Seeds& seeds, const std::string& dataset_id) {
+  const ddcnet::NetworkShape shape = network_shape(config);
+  ddcnet::TrainOptions options;
+  options.seed = seeds.training();
+  options.epochs = config.training_epochs;
+  options.dataset_id = dataset_id;
+  if (config.arx) {
+    ddcnet::ArxFitOptions arx_options;
+    arx_options.ridge = config.arx_ridge;
+    arx_options.test_fraction = options.test_fraction;
+    return ddcnet::train_structured_ensemble(stream, shape, options, config.ensemble_members, arx_options).ensemble();
+  }
+  return ddcnet::make_ensemble(ddcnet::train_ensemble(stream, shape, options, config.ensemble_members));
+}
+
+/// Issue 12 item 3: the scheduled exploration for the budget's first part, a model trained on
+/// it, then the active dwells (controller::ActiveExplorer) — one episode on one plant.
+/// Writes exploration_active.yaml (the candidates' spreads and the dwells) and
+/// exploration_coverage_before_active.yaml (the first part's coverage).
+struct ActivePart {
+  Episode episode;
+  double switch_s = 0;
+  int dwells = 0;
+};
+
+ActivePart run_active_exploration(plant::Plant& plant, const control::ScheduledExplorerParams& scheduled,
+                                  const ExperimentConfig& config, const Seeds& seeds,
+                                  const muscle::MuscleCommandMapper& mapper, const EpisodeSpec& spec,
+                                  const std::string& dir, const Progress& progress) {
+  controller::ActiveAcquisitionParams active = config.exploration_active;
+  active.seed = seeds.acquisition();
+  std::vector<ddcnet::StreamRow> first_part;
+  const auto fit = [&](const std::vector<ddcnet::StreamRow>& rows) {
+    first_part = rows;
+    return train_like_the_experiment(rows, config, seeds,
+                                     "exploration first part (" + std::to_string(rows.size()) + " rows)");
+  };
+  controller::ActiveExplorer explorer(scheduled, active, config.exploration_duration_s, fit);
+  ActivePart part;
+  part.episode = run_episode(plant, explorer, mapper, spec);
+  for (std::size_t i = 0; i < part.episode.rows.size(); ++i) part.episode.rows[i].target_kmh = explorer.rows()[i].target_kmh;
+  part.switch_s = explorer.switch_s();
+  part.dwells = static_cast<int>(explorer.dwells().size());
+
+  std::ostringstream yaml;
+  yaml << "# Issue 12 item 3: the exploration's active part (controller::ActiveExplorer)\n"
+       << "switch_s: " << format_number(explorer.switch_s()) << "\n"
+       << "fraction: " << format_number(active.fraction) << "\n"
+       << "candidates:  # level [km/h], mean rms ensemble spread there [km/h] (model of the first part)\n";
+  for (const auto& [level, spread] : explorer.candidate_spreads()) {
+    yaml << "  - {level_kmh: " << format_number(level) << ", spread_kmh: " << format_number(spread) << "}\n";
+  }
+  yaml << "dwells:\n";
+  for (const controller::ActiveDwell& d : explorer.dwells()) {
+    yaml << "  - {start_s: " << format_number(d.start_s) << ", level_kmh: " << format_number(d.level_kmh)
+         << ", command_deg: " << format_number(d.command_deg) << ", spread_kmh: " << format_number(d.spread_kmh)
+         << ", score_kmh: " << format_number(d.score_kmh) << "}\n";
+  }
+  write_file_atomically(dir + "exploration_active.yaml", yaml.str());
+  std::string levels;
+  for (const controller::ActiveDwell& d : explorer.dwells()) levels += (levels.empty() ? "" : ", ") + format_number(d.level_kmh);
+  say(progress, "active exploration: model of the first " + fixed(explorer.switch_s(), 1) + " s, dwells at [" + levels +
+                    "] km/h -> " + dir + "exploration_active.yaml");
+  const control::Coverage before = stream_coverage(first_part, config);
+  write_file_atomically(dir + "exploration_coverage_before_active.yaml",
+                        "exploration_mode: scheduled (first part)\n" + before.to_yaml());
+  say(progress, coverage_line("coverage before the active part", before,
+                              dir + "exploration_coverage_before_active.yaml"));
+  return part;
 }
 
 /// Closed-loop refit during one DDC run (issue 7 item 4): after every tick whose run time
@@ -166,6 +266,7 @@ std::uint64_t Seeds::explorer() const { return derive(kExplorerStream); }
 std::uint64_t Seeds::training() const { return derive(kTrainingStream); }
 std::uint64_t Seeds::optimizer() const { return derive(kOptimizerStream); }
 std::uint64_t Seeds::schedule() const { return derive(kScheduleStream); }
+std::uint64_t Seeds::acquisition() const { return derive(kAcquisitionStream); }
 std::uint64_t Seeds::evaluation_plant(std::size_t index) const {
   return derive(kEvaluationPlantStream + index);
 }
@@ -230,6 +331,7 @@ ExperimentResult run_experiment(const ExperimentSetup& setup, const std::string&
   const std::string dir = out_dir.empty() || out_dir.back() == '/' ? out_dir : out_dir + "/";
   const muscle::MuscleCommandMapper mapper = setup.mapper();
   Episode exploration;
+  std::optional<ActivePart> active_part;
 
   // 1. Random exploration: the only robot time DDC needs.
   {
@@ -247,12 +349,19 @@ ExperimentResult run_experiment(const ExperimentSetup& setup, const std::string&
       scheduled.schedule.seed = seeds.schedule();
       scheduled.release_at_rest = config.exploration_release_at_rest;
       scheduled.level_start_deg_per_kmh = config.exploration_level_start_deg_per_kmh;
-      control::ScheduledExplorer explorer(scheduled);
-      exploration = run_episode(plant, explorer, mapper, spec);
-      // The stream records the target each tick followed: the schedule's, not spec.target_kmh.
-      const double t0 = exploration.rows.empty() ? 0.0 : exploration.rows.front().time_s;
-      for (ddcnet::StreamRow& row : exploration.rows) row.target_kmh = explorer.target_at(row.time_s - t0);
-      what = "scheduled targets (" + std::to_string(explorer.schedule().size()) + " segments)";
+      if (config.exploration_active.enabled) {
+        active_part = run_active_exploration(plant, scheduled, config, seeds, mapper, spec, dir, progress);
+        exploration = std::move(active_part->episode);
+        what = "scheduled targets, then " + std::to_string(active_part->dwells) + " active dwells from " +
+               fixed(active_part->switch_s, 1) + " s";
+      } else {
+        control::ScheduledExplorer explorer(scheduled);
+        exploration = run_episode(plant, explorer, mapper, spec);
+        // The stream records the target each tick followed: the schedule's, not spec.target_kmh.
+        const double t0 = exploration.rows.empty() ? 0.0 : exploration.rows.front().time_s;
+        for (ddcnet::StreamRow& row : exploration.rows) row.target_kmh = explorer.target_at(row.time_s - t0);
+        what = "scheduled targets (" + std::to_string(explorer.schedule().size()) + " segments)";
+      }
     } else {
       control::RandomExplorer explorer(params);
       exploration = run_episode(plant, explorer, mapper, spec);
@@ -268,26 +377,11 @@ ExperimentResult run_experiment(const ExperimentSetup& setup, const std::string&
                       "exploration.csv");
 
     // What the data covers (beyond the paper, issue 7): printed and stored beside the dataset.
-    std::vector<double> speeds, commands;
-    for (const ddcnet::StreamRow& row : exploration.rows) {
-      speeds.push_back(row.velocity_kmh);
-      commands.push_back(row.command_deg);
-    }
-    control::CoverageParams coverage_params;
-    coverage_params.horizon = config.horizon;
-    coverage_params.history_ticks = std::max(config.past_commands, config.past_speeds);
-    const control::Coverage coverage = control::coverage(speeds, commands, coverage_params);
+    const control::Coverage coverage = stream_coverage(exploration.rows, config);
     write_file_atomically(dir + "exploration_coverage.yaml",
-                          "exploration_mode: " + config.exploration_mode + "\n" + coverage.to_yaml());
-    std::ostringstream line;
-    const control::Histogram& w = coverage.window_speed_kmh;
-    line << "exploration coverage: " << coverage.windows << " windows by speed band [km/h]";
-    for (std::size_t i = 0; i < w.counts.size(); ++i) {
-      line << ' ' << format_number(w.edges[i]) << '-' << format_number(w.edges[i + 1]) << ':'
-           << w.counts[i];
-    }
-    line << " above:" << w.above << " -> " << dir << "exploration_coverage.yaml";
-    say(progress, line.str());
+                          "exploration_mode: " + config.exploration_mode +
+                              (config.exploration_active.enabled ? " + active" : "") + "\n" + coverage.to_yaml());
+    say(progress, coverage_line("exploration coverage", coverage, dir + "exploration_coverage.yaml"));
   }
 
   // 2. Training on the recorded CSV, as the offline trainer would read it.

@@ -42,6 +42,12 @@ struct TrustParams {
   void validate() const;
 };
 
+/// The model's inputs of the steady state at @p speed_kmh under each constant command of
+/// @p commands_deg (one column each): every past and future command c, every past speed v, the
+/// ankle at c, no acceleration.
+Eigen::MatrixXd steady_state_inputs(const ddcnet::NetworkShape& shape, double speed_kmh,
+                                    const Eigen::VectorXd& commands_deg);
+
 /// The command that holds a speed in the model's own steady state: the constant command c
 /// for which the model, started at rest at speed v with every history value c and v (and the
 /// ankle at c), predicts v at the end of the horizon. Found on a grid over [u_min, u_max]

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "ddc/control/scheduled_explorer.hpp"
+#include "ddc/controller/active_explorer.hpp"
 #include "ddc/core/parameters.hpp"
 
 namespace ddc::experiment {
@@ -53,6 +54,11 @@ struct ExperimentConfig {
   control::TargetScheduleParams exploration_schedule;
   bool exploration_release_at_rest = true;       ///< see ScheduledExplorerParams
   double exploration_level_start_deg_per_kmh = 1.5;  ///< see ScheduledExplorerParams
+  /// Issue 12 item 3 (off): the scheduled exploration's last `fraction` of the budget goes to
+  /// the levels near run.targets_kmh where an ensemble fitted on the first part disagrees most
+  /// (controller::ActiveExplorer; targets_kmh is filled from run.targets_kmh). Needs mode
+  /// scheduled and training.ensemble_members >= 2.
+  controller::ActiveAcquisitionParams exploration_active;
   double run_duration_s = 40.0;                  ///< each evaluation run [s]
   std::vector<double> targets_kmh = {5.0, 10.0}; ///< evaluation targets [km/h]
   std::vector<double> bands = {0.2, 0.1};        ///< T_conv bands, fractions of the target

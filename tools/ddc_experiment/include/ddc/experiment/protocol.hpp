@@ -46,6 +46,7 @@ struct Seeds {
   std::uint64_t training() const;           ///< DDC-Net initialization and batching
   std::uint64_t optimizer() const;          ///< DDC optimizer noise
   std::uint64_t schedule() const;           ///< scheduled exploration: level order and dwells
+  std::uint64_t acquisition() const;        ///< active exploration: the probe sequences
   /// Plant noise of the evaluation runs at target @p index — the same for every controller,
   /// so they face the same disturbance.
   std::uint64_t evaluation_plant(std::size_t index) const;
