@@ -6,3 +6,9 @@ target_compile_options(ddc_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
   -Wcast-align -Woverloaded-virtual -Wnull-dereference -Wimplicit-fallthrough
   -Werror)
+if(DDC_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12's flow analysis at the sanitizers' -O1 reports uninitialized members inside
+  # libstdc++'s own std::regex and std::function (false positives seen in test_keystore.cpp);
+  # the ordinary builds keep the warning as an error.
+  target_compile_options(ddc_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()

@@ -23,8 +23,8 @@ set(ddcnet_test_sources
   test_ensemble_io.cpp test_arx.cpp test_adapt.cpp)
 
 # Separate binary: it replaces malloc to count heap allocations (glibc interposition), which
-# sanitizer builds (DDC_BUILD_FUZZERS) own themselves, so it is left out there.
-if(NOT DDC_BUILD_FUZZERS)
+# sanitizer builds (DDC_BUILD_FUZZERS, DDC_SANITIZE) own themselves, so it is left out there.
+if(NOT DDC_BUILD_FUZZERS AND NOT DDC_SANITIZE)
   add_executable(test_ddcnet_allocation test_allocation.cpp)
   target_link_libraries(test_ddcnet_allocation PRIVATE ddcnet_core GTest::gtest_main ddc_warnings)
   gtest_discover_tests(test_ddcnet_allocation TEST_PREFIX "ddcnet." DISCOVERY_TIMEOUT 60)
