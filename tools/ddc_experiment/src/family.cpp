@@ -40,6 +40,24 @@ std::string resolve(const fs::path& dir, const std::string& path) {
   return p.is_absolute() ? p.string() : (dir / p).lexically_normal().string();
 }
 
+/// A configuration's `overlay`: one file, or a list of files applied in order (none if absent).
+std::vector<std::string> overlays_of(const YAML::Node& entry, const fs::path& dir, const std::string& where) {
+  std::vector<std::string> overlays;
+  const YAML::Node overlay = entry["overlay"];
+  if (!overlay) return overlays;
+  if (overlay.IsScalar()) {
+    overlays.push_back(resolve(dir, overlay.as<std::string>()));
+  } else if (overlay.IsSequence()) {
+    for (const auto& file : overlay) {
+      if (!file.IsScalar()) throw std::runtime_error(where + ".overlay: must list file names");
+      overlays.push_back(resolve(dir, file.as<std::string>()));
+    }
+  } else {
+    throw std::runtime_error(where + ".overlay: must be a file name or a list of them");
+  }
+  return overlays;
+}
+
 std::string required_string(const YAML::Node& node, const std::string& key, const std::string& where) {
   const YAML::Node value = node[key];
   if (!value || !value.IsScalar()) throw std::runtime_error(where + ": missing string '" + key + "'");
@@ -483,10 +501,7 @@ FamilySpec load_family_spec(const std::string& path) {
     const std::string where = path + ": ddc_configs." + name;
     DdcConfig config{name, resolve(dir, required_string(entry.second, "experiment", where)),
                      resolve(dir, required_string(entry.second, "controller", where)), {}};
-    if (const YAML::Node overlay = entry.second["overlay"]) {
-      if (!overlay.IsScalar()) throw std::runtime_error(where + ".overlay: must be a file name");
-      config.overlays.push_back(resolve(dir, overlay.as<std::string>()));
-    }
+    config.overlays = overlays_of(entry.second, dir, where);
     spec.ddc_configs.push_back(std::move(config));
   }
   if (const YAML::Node predictive = root["predictive_configs"]) {
@@ -498,18 +513,7 @@ FamilySpec load_family_spec(const std::string& path) {
       const std::string where = path + ": predictive_configs." + name;
       DdcConfig config{name, resolve(dir, required_string(entry.second, "experiment", where)),
                        resolve(dir, required_string(entry.second, "controller", where)), {}};
-      if (const YAML::Node overlay = entry.second["overlay"]) {  // a file, or a list applied in order
-        if (overlay.IsScalar()) {
-          config.overlays.push_back(resolve(dir, overlay.as<std::string>()));
-        } else if (overlay.IsSequence()) {
-          for (const auto& file : overlay) {
-            if (!file.IsScalar()) throw std::runtime_error(where + ".overlay: must list file names");
-            config.overlays.push_back(resolve(dir, file.as<std::string>()));
-          }
-        } else {
-          throw std::runtime_error(where + ".overlay: must be a file name or a list of them");
-        }
-      }
+      config.overlays = overlays_of(entry.second, dir, where);
       spec.predictive_configs.push_back(std::move(config));
     }
   }
