@@ -5,7 +5,7 @@
 controller:
   ros__parameters:
     # --- the controller node only (ddc_experiment checks but ignores these) ---
-    mode: idle                 # idle | random | pid1 | pid2 | ddc | scheduled | spc | deepc; switchable at run time (ddc needs a model, spc/deepc predictive.data_file)
+    mode: idle                 # idle | random | pid1 | pid2 | ddc | scheduled | spc | deepc | active; switchable at run time (ddc needs a model, active an ensemble, spc/deepc predictive.data_file)
     target_kmh: 0.0            # km/h; constant target until controller/target sends a profile (0: a cold start asks for nothing)
     target_max_kmh: 20.0       # km/h; highest target accepted: twice the experiment's 10 km/h, far below the 60 km/h governor
     model_file: ""             # DDC-Net model to load at configure; "" = wait for trainer/model
@@ -28,6 +28,18 @@ controller:
       seed: 1                  # level order and dwell times; a fixed seed makes a run repeatable
       release_at_rest: true    # the foot leaves the throttle at each rest (command to random.initial_deg) and the car coasts
       level_start_deg_per_kmh: 1.5  # deg per km/h; command restart at a level below the reference plant's ~2, so the rule climbs the rest
+    # Mode active (issue 12 item 3, beyond the paper): more data where the loaded model (an ensemble,
+    # e.g. trained on a scheduled exploration) is unsure. Dwells of dwell_s, each at the level within
+    # +-neighborhood of a target where the members disagree most (discounted by earlier dwells there),
+    # the Random rule restarting from the model's own steady-state command; at budget_s, idle.
+    active:
+      targets_kmh: [5.0, 10.0]  # km/h; the task's targets (the evaluation's), each candidate within target_max_kmh
+      levels_per_target: 5     # candidates per target: 0.8, 0.9, 1.0, 1.1, 1.2 x the target
+      neighborhood: 0.2        # 1; candidates within +-20 % of each target
+      dwell_s: 5.0             # s; one dwell at the chosen level (25 ticks)
+      probes: 16               # random command sequences around the level's steady-state command per candidate
+      seed: 1                  # the probe sequences
+      budget_s: 20.0           # s; ddc_experiment's exploration.active: the last third of 60 s, then idle
 
     # --- shared with ddc_experiment ---
     control_rate_hz: 5.0       # Hz; t_interval = 0.2 s (DESIGN §5)

@@ -50,6 +50,7 @@ ControlLoop::ControlLoop(const ControllerParams& params, SafetyParams safety,
       pid2_(params.pid2),
       random_(params.random),
       scheduled_(scheduled_explorer_params(params.random, scheduled)),
+      scheduled_params_(scheduled),
       ddc_(model ? std::make_unique<DdcController>(*model, params.ddc) : nullptr),
       safety_(with_limits(safety, params)),
       ramp_(params.u_min_deg, safety.release_rate_dps),
@@ -81,6 +82,9 @@ control::Controller& ControlLoop::controller(Mode mode) {
     case Mode::kDeepc:
       if (deepc_) return *deepc_;
       break;
+    case Mode::kActive:
+      if (active_) return *active_;
+      break;
     case Mode::kIdle:
       break;
   }
@@ -101,6 +105,7 @@ void ControlLoop::start(double now_s) {
   pid2_.reset();
   random_.reset();
   scheduled_.reset();
+  if (active_) active_->reset();
   if (ddc_) ddc_->reset();
   if (spc_) spc_->reset();
   if (deepc_) deepc_->reset();
@@ -129,12 +134,24 @@ std::optional<std::string> ControlLoop::switch_refusal(Mode mode) const {
   if ((mode == Mode::kSpc || mode == Mode::kDeepc) && !spc_) {
     return "mode " + std::string(mode_name(mode)) + ": no data loaded (set predictive.data_file to a stream CSV)";
   }
+  if (mode == Mode::kActive && (!ddc_ || ddc_->ensemble_size() < 2)) {
+    return std::string("mode active: ") +
+           (ddc_ ? "the model is a single network; its spread needs an ensemble of at least 2 members"
+                 : "no model loaded (set model_file or publish trainer/model; an ensemble of at least 2 members)");
+  }
   return std::nullopt;
+}
+
+std::unique_ptr<ActiveExplorer> ControlLoop::make_active() const {
+  return std::make_unique<ActiveExplorer>(scheduled_explorer_params(params_.random, scheduled_params_),
+                                          scheduled_params_.active, scheduled_params_.active_budget_s,
+                                          ddc_->model(), /*skip_first_part=*/true);
 }
 
 void ControlLoop::set_mode(Mode mode, double now_s) {
   if (mode == mode_) return;
   if (const auto refusal = switch_refusal(mode)) throw control::ControlError(*refusal);
+  if (mode == Mode::kActive) active_ = make_active();
   const Mode old = mode_;
   mode_ = mode;
   reset_control();
@@ -148,6 +165,14 @@ void ControlLoop::set_model(const ddcnet::Ensemble& model) {
     ddc_->set_model(model);
   } else {
     ddc_ = std::make_unique<DdcController>(model, params_.ddc);
+  }
+  // Mode active explores where the model in use is unsure: a new model, a new explorer.
+  if (active_ || mode_ == Mode::kActive) {
+    if (ddc_->ensemble_size() >= 2) {
+      active_ = make_active();
+    } else {
+      active_.reset();  // in mode active: the missing-model fault releases the pedal
+    }
   }
   push(LoopEvent::Kind::kModel,
        "model: horizon " + std::to_string(ddc_->horizon()) + ", dataset '" +
@@ -185,7 +210,8 @@ const control::PredictiveController* ControlLoop::predictive(Mode mode) const {
 }
 
 bool ControlLoop::controller_missing() const {
-  return (mode_ == Mode::kDdc && !ddc_) || ((mode_ == Mode::kSpc || mode_ == Mode::kDeepc) && !spc_);
+  return (mode_ == Mode::kDdc && !ddc_) || ((mode_ == Mode::kSpc || mode_ == Mode::kDeepc) && !spc_) ||
+         (mode_ == Mode::kActive && !active_);
 }
 
 void ControlLoop::e_stop(double now_s) {
@@ -236,18 +262,20 @@ void ControlLoop::reset_control() {
 }
 
 std::optional<double> ControlLoop::schedule_elapsed_s(double now_s) const {
-  if (mode_ != Mode::kScheduled || !schedule_start_s_) return std::nullopt;
+  if ((mode_ != Mode::kScheduled && mode_ != Mode::kActive) || !schedule_start_s_) return std::nullopt;
   return now_s - *schedule_start_s_;
 }
 
 bool ControlLoop::schedule_done(double now_s) {
   const std::optional<double> elapsed_s = schedule_elapsed_s(now_s);
-  const double budget_s = scheduled_.params().schedule.budget_s;
+  const bool active = mode_ == Mode::kActive;
+  const double budget_s = active ? scheduled_params_.active_budget_s : scheduled_.params().schedule.budget_s;
   if (!driving_ || !elapsed_s || *elapsed_s < budget_s - kBudgetTolerance_s) return false;
   mode_ = Mode::kIdle;
   reset_control();
-  push(LoopEvent::Kind::kScheduleDone, "scheduled exploration: budget of " + seconds_text(budget_s) +
-                                           " s done; mode scheduled -> idle (pedal released)");
+  push(LoopEvent::Kind::kScheduleDone, std::string(active ? "active" : "scheduled") + " exploration: budget of " +
+                                           seconds_text(budget_s) + " s done; mode " + (active ? "active" : "scheduled") +
+                                           " -> idle (pedal released)");
   refresh(now_s);  // driving stops: the release ramp starts from the last command
   return true;
 }
@@ -306,7 +334,7 @@ TickResult ControlLoop::tick(double now_s) {
       r.solve_time_us = static_cast<double>(t1_ns - t0_ns) / 1e3;
       r.stepped = true;
       last_step_s_ = now_s;
-      if (mode_ == Mode::kScheduled && !schedule_start_s_) schedule_start_s_ = now_s;
+      if ((mode_ == Mode::kScheduled || mode_ == Mode::kActive) && !schedule_start_s_) schedule_start_s_ = now_s;
       if (mode_ == Mode::kDdc) {
         const DdcController::Solution& s = ddc_->last_solution();
         r.predicted_kmh = s.predicted_kmh;
@@ -337,6 +365,7 @@ TickResult ControlLoop::tick(double now_s) {
   }
   // The schedule's target of this tick (before its first step: the first segment's).
   if (mode_ == Mode::kScheduled) r.target_kmh = scheduled_.current_target_kmh();
+  if (mode_ == Mode::kActive && active_) r.target_kmh = active_->current_target_kmh();
   if (!r.stepped) {
     r.command_deg = ramp_.value(now_s);
     if (ramp_.done(now_s)) ramp_pending_ = false;

@@ -507,9 +507,21 @@ void ControllerNode::report() {
   const long trust_ticks = loop_->trust_ticks();
   const double now = now_s();
   const bool scheduled = loop_->mode() == Mode::kScheduled;
+  const ActiveExplorer* active = loop_->mode() == Mode::kActive ? loop_->active_explorer() : nullptr;
   const std::optional<double> elapsed_s = loop_->schedule_elapsed_s(now);
-  const double target_kmh =
-      scheduled ? loop_->scheduled_explorer().current_target_kmh() : loop_->target().at(now);
+  const double target_kmh = scheduled ? loop_->scheduled_explorer().current_target_kmh()
+                            : active  ? active->current_target_kmh()
+                                      : loop_->target().at(now);
+  std::string active_text = "off";
+  if (active) {
+    active_text = std::to_string(active->dwells().size()) + " dwells";
+    if (!active->dwells().empty()) {
+      const ActiveDwell& d = active->dwells().back();
+      active_text += ", at " + fixed(d.level_kmh, 2) + " km/h (spread " + fixed(d.spread_kmh, 3) + " km/h)";
+    }
+    active_text += elapsed_s ? ", " + fixed(*elapsed_s, 1) + " of " + fixed(loop_->params_active_budget_s(), 1) + " s"
+                             : ", not started";
+  }
   set_diagnostic(level, std::move(message),
                  {{"mode", std::string(mode_name(loop_->mode()))},
                   {"armed", loop_->armed() ? "true" : "false"},
@@ -519,6 +531,7 @@ void ControllerNode::report() {
                                : elapsed_s ? fixed(*elapsed_s, 1) + " of " +
                                                  fixed(loop_->scheduled_explorer().params().schedule.budget_s, 1) + " s"
                                            : "not started"},
+                  {"active", active_text},
                   {"command_deg", fixed(last_command_deg_, 3)},
                   {"last_solve_time_us", fixed(last_solve_time_us_, 1)},
                   {"model", model_source_},

@@ -339,6 +339,24 @@ ControllerNodeParams node_params(Target store) {
       declare_double(store, "schedule.level_start_deg_per_kmh", scheduled.level_start_deg_per_kmh, 0.0, 10.0,
                      "mode scheduled: command restart at a level, per km/h above random.initial_deg [deg]");
 
+  // Mode active (issue 12 item 3): ddc_experiment's exploration.active.* (targets as its
+  // run.targets_kmh; the whole budget is active, from the model already loaded).
+  controller::ActiveAcquisitionParams& active = scheduled.active;
+  active.enabled = true;
+  active.targets_kmh = declare_doubles(store, "active.targets_kmh", active.targets_kmh, 0.1, 60.0,
+                                       "mode active: the task's target speeds the candidates surround [km/h]");
+  active.levels_per_target = static_cast<int>(declare_integer(store, "active.levels_per_target", active.levels_per_target, 1,
+                                                          100, "mode active: candidate levels per target"));
+  active.neighborhood = declare_double(store, "active.neighborhood", active.neighborhood, 0.0, 0.99,
+                                       "mode active: candidates within +- this fraction of each target");
+  active.dwell_s = declare_double(store, "active.dwell_s", active.dwell_s, 0.2, 600.0,
+                                  "mode active: length of one dwell at a chosen level [s]");
+  active.probes = static_cast<int>(declare_integer(store, "active.probes", active.probes, 1, 10000,
+                                               "mode active: probe command sequences per candidate"));
+  active.seed = declare_seed(store, "active.seed", active.seed, "mode active: seed of the probe sequences");
+  scheduled.active_budget_s = declare_double(store, "active.budget_s", scheduled.active_budget_s, 0.2, 3600.0,
+                                             "mode active: exploration length [s]; then the node goes idle");
+
   if (!parse_mode(p.mode)) {
     throw control::ControlError("mode = '" + p.mode + "': must be one of " + kModeNames);
   }
@@ -349,6 +367,14 @@ ControllerNodeParams node_params(Target store) {
   }
   safety.validate();
   schedule.validate();  // names "schedule.<field>", as the parameters
+  active.validate("active");
+  for (std::size_t i = 0; i < active.targets_kmh.size(); ++i) {
+    if (active.targets_kmh[i] * (1.0 + active.neighborhood) > p.target_max_kmh) {
+      throw control::ControlError("active.targets_kmh[" + std::to_string(i) + "] = " +
+                                  std::to_string(active.targets_kmh[i]) + ": with active.neighborhood, must be <= "
+                                  "target_max_kmh = " + std::to_string(p.target_max_kmh));
+    }
+  }
   for (std::size_t i = 0; i < schedule.levels_kmh.size(); ++i) {
     if (schedule.levels_kmh[i] > p.target_max_kmh) {
       throw control::ControlError("schedule.levels_kmh[" + std::to_string(i) + "] = " +

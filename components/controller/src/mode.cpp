@@ -3,7 +3,7 @@
 namespace ddc::controller {
 namespace {
 constexpr Mode kModes[] = {Mode::kIdle, Mode::kRandom, Mode::kPid1, Mode::kPid2, Mode::kDdc,
-                           Mode::kScheduled, Mode::kSpc, Mode::kDeepc};
+                           Mode::kScheduled, Mode::kSpc, Mode::kDeepc, Mode::kActive};
 }  // namespace
 
 std::string_view mode_name(Mode mode) {
@@ -24,6 +24,8 @@ std::string_view mode_name(Mode mode) {
       return "spc";
     case Mode::kDeepc:
       return "deepc";
+    case Mode::kActive:
+      return "active";
   }
   return "idle";
 }

@@ -117,7 +117,7 @@ bool has_event(const std::vector<LoopEvent>& events, LoopEvent::Kind kind, const
 }
 
 TEST(ControlLoop, ModeNamesRoundTrip) {
-  for (Mode m : {Mode::kIdle, Mode::kRandom, Mode::kPid1, Mode::kPid2, Mode::kDdc, Mode::kScheduled}) {
+  for (Mode m : {Mode::kIdle, Mode::kRandom, Mode::kPid1, Mode::kPid2, Mode::kDdc, Mode::kScheduled, Mode::kSpc, Mode::kDeepc, Mode::kActive}) {
     EXPECT_EQ(ddc::controller::parse_mode(ddc::controller::mode_name(m)), m);
   }
   EXPECT_EQ(ddc::controller::parse_mode("pid3"), std::nullopt);
@@ -739,3 +739,78 @@ TEST(ControlLoop, WithoutATrustGateTheTickSaysSoAndNoGateEventComes) {
 }
 
 }  // namespace
+
+// Issue 12 item 3: mode active explores where the loaded ensemble disagrees, near the targets,
+// for active.budget_s, then goes idle as mode scheduled does.
+namespace active_mode {
+
+ScheduledModeParams active_params() {
+  ScheduledModeParams p = short_schedule();
+  p.active.enabled = true;
+  p.active.targets_kmh = {5.0};
+  p.active.levels_per_target = 3;
+  p.active.dwell_s = 2.0;
+  p.active_budget_s = 6.0;
+  return p;
+}
+
+ControlLoop make_active_loop(const std::optional<ddcnet::Ensemble>& model) {
+  ControlLoop loop(controller_params(), safety_params(/*arm_on_activate=*/true), model, {}, active_params());
+  loop.set_target(TargetProfile::constant(kTargetKmh, 20.0));
+  loop.start(0.0);
+  return loop;
+}
+
+TEST(ControlLoop, ActiveIsRefusedWithoutAnEnsembleAndNamesWhy) {
+  ControlLoop none = make_active_loop(std::nullopt);
+  ASSERT_TRUE(none.switch_refusal(Mode::kActive));
+  EXPECT_NE(none.switch_refusal(Mode::kActive)->find("no model loaded"), std::string::npos);
+  EXPECT_THROW(none.set_mode(Mode::kActive, 0.1), control::ControlError);
+  ControlLoop single = make_active_loop(ddcnet::Ensemble(make_model(3)));
+  ASSERT_TRUE(single.switch_refusal(Mode::kActive));
+  EXPECT_NE(single.switch_refusal(Mode::kActive)->find("ensemble of at least 2"), std::string::npos);
+  EXPECT_EQ(single.mode(), Mode::kIdle);
+}
+
+TEST(ControlLoop, ActiveDwellsAtTheCandidatesNearTheTargetsThenGoesIdleAfterItsBudget) {
+  ControlLoop loop = make_active_loop(three_member_ensemble());
+  loop.set_mode(Mode::kActive, 0.1);
+  ASSERT_NE(loop.active_explorer(), nullptr);
+  std::set<double> targets;
+  int stepped = 0;
+  int k = 1;
+  for (; k <= 200 && loop.mode() == Mode::kActive; ++k) {
+    const double t = k * kPeriodS;
+    feed(loop, t, 4.0 + 0.01 * k);
+    const TickResult r = loop.tick(t);
+    if (!r.stepped) continue;
+    ++stepped;
+    EXPECT_EQ(r.mode, Mode::kActive);
+    EXPECT_GE(r.target_kmh, 4.0 - 1e-9);  // 5 km/h +- 20 %
+    EXPECT_LE(r.target_kmh, 6.0 + 1e-9);
+    EXPECT_GE(r.command_deg, kUMin);
+    targets.insert(r.target_kmh);
+  }
+  EXPECT_EQ(stepped, 30) << "6 s at 5 Hz";
+  EXPECT_EQ(loop.mode(), Mode::kIdle);
+  EXPECT_EQ(loop.active_explorer()->dwells().size(), 3u);
+  EXPECT_TRUE(has_event(loop.take_events(), LoopEvent::Kind::kScheduleDone, "active exploration: budget of 6 s done"));
+  EXPECT_TRUE(loop.armed()) << "going idle is not a fault";
+}
+
+TEST(ControlLoop, ANewSingleNetworkModelInModeActiveIsTheMissingModelFault) {
+  ControlLoop loop = make_active_loop(three_member_ensemble());
+  loop.set_mode(Mode::kActive, 0.1);
+  feed(loop, 0.2, 4.0);
+  ASSERT_TRUE(loop.tick(0.2).stepped);
+  loop.set_model(make_model(5));  // one network: no spread to explore by
+  feed(loop, 0.4, 4.0);
+  const TickResult r = loop.tick(0.4);
+  EXPECT_FALSE(r.stepped);
+  EXPECT_TRUE(loop.faults().has(Fault::kNoModel));
+  loop.set_model(three_member_ensemble());  // an ensemble again: a new explorer
+  ASSERT_NE(loop.active_explorer(), nullptr);
+  EXPECT_TRUE(loop.active_explorer()->dwells().empty());
+}
+
+}  // namespace active_mode

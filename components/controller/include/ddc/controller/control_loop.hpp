@@ -14,6 +14,11 @@
 /// re-arm), the target it reports is the schedule's, not the profile's, and at the first tick
 /// schedule.budget_s or more after that first step the loop switches itself to idle (a
 /// kScheduleDone event; the pedal is released through the release ramp).
+///
+/// Mode active (issue 12 item 3) does the same with a controller::ActiveExplorer built, at the
+/// switch, from the loaded model (an ensemble of at least 2 members): its dwells go to the levels
+/// near active.targets_kmh where the model disagrees most, for active.budget_s. A new model
+/// while in mode active rebuilds the explorer (its dwells start again).
 
 #include <cstdint>
 #include <functional>
@@ -30,6 +35,7 @@
 #include "ddc/control/random_explorer.hpp"
 #include "ddc/control/scheduled_explorer.hpp"
 #include "ddc/control/state_estimator.hpp"
+#include "ddc/controller/active_explorer.hpp"
 #include "ddc/controller/controller_params.hpp"
 #include "ddc/controller/ddc_controller.hpp"
 #include "ddc/controller/mode.hpp"
@@ -167,8 +173,13 @@ class ControlLoop {
   const ControllerParams& params() const { return params_; }
   /// Mode scheduled's explorer (its schedule() and current_target_kmh()).
   const control::ScheduledExplorer& scheduled_explorer() const { return scheduled_; }
+  /// Mode active's explorer (its dwells and current_target_kmh()), or null before the first
+  /// switch to mode active.
+  const ActiveExplorer* active_explorer() const { return active_.get(); }
+  /// Mode active's length (active.budget_s) [s].
+  double params_active_budget_s() const { return scheduled_params_.active_budget_s; }
   /// Seconds since the schedule's first step [s], or std::nullopt before it (or not in mode
-  /// scheduled).
+  /// scheduled or active).
   std::optional<double> schedule_elapsed_s(double now_s) const;
   /// Events since the last call, oldest first.
   std::vector<LoopEvent> take_events();
@@ -189,17 +200,21 @@ class ControlLoop {
   void reset_control();
   /// The current mode needs what is not there (a model for ddc, data for spc/deepc).
   bool controller_missing() const;
-  /// Mode scheduled at a tick: the budget is over → idle (kScheduleDone), returns true.
+  /// Mode scheduled or active at a tick: the budget is over → idle (kScheduleDone), returns true.
   bool schedule_done(double now_s);
   void push(LoopEvent::Kind kind, std::string text) { events_.push_back({kind, std::move(text)}); }
   /// Counts the gate's ticks and pushes kTrustClosed / kTrustOpened when its state changes.
   void on_trust(const TrustDecision& decision);
+  /// Mode active's explorer for the current model (throws control::ControlError).
+  std::unique_ptr<ActiveExplorer> make_active() const;
 
   ControllerParams params_;
   control::Pid1 pid1_;
   control::Pid2 pid2_;
   control::RandomExplorer random_;
   control::ScheduledExplorer scheduled_;
+  ScheduledModeParams scheduled_params_;     // for mode active's explorer
+  std::unique_ptr<ActiveExplorer> active_;   // mode active's, built from the model at the switch
   std::unique_ptr<DdcController> ddc_;
   std::unique_ptr<control::PredictiveController> spc_, deepc_;
   control::StateEstimator estimator_;

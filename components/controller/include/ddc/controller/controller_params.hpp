@@ -12,6 +12,7 @@
 #include "ddc/control/pid2.hpp"
 #include "ddc/control/random_explorer.hpp"
 #include "ddc/control/scheduled_explorer.hpp"
+#include "ddc/controller/active_explorer.hpp"
 #include "ddc/core/parameters.hpp"
 #include "ddc/controller/ddc_controller.hpp"
 #include "ddc/controller/predictive_mode.hpp"
@@ -47,6 +48,10 @@ struct ScheduledModeParams {
   bool release_at_rest = true;
   /// Command restart at a level: random.initial_deg + this · level [deg per km/h]; >= 0.
   double level_start_deg_per_kmh = 1.5;
+  /// Mode `active` (issue 12 item 3): where it goes ("active.*"; enabled and fraction unused:
+  /// the whole budget is active, with the model the node has loaded).
+  ActiveAcquisitionParams active;
+  double active_budget_s = 20.0;  ///< "active.budget_s": length of mode active [s]; then idle
 };
 
 /// The explorer's parameters: @p random (the node's random.*, with the shared limits) driven
