@@ -57,6 +57,8 @@ constexpr int kEnsembleConfigureDomain = 216;
 // Issue 12 (the trust gate and the ensemble spread on the stack): domains 220–221.
 constexpr int kTrustDomain = 220;
 constexpr int kNoTrustDomain = 221;
+// Issue 12 item 3 (mode active on the stack): domain 222.
+constexpr int kActiveDomain = 222;
 
 constexpr std::int64_t kStepNs = 20'000'000;  // the test's sim step: one safety period
 constexpr double kStepS = 0.02;
@@ -902,4 +904,61 @@ TEST(ControllerNode, ACorruptEnsembleFileFailsConfigureNamingTheFile) {
 }
 
 }  // namespace
+// Issue 12 item 3 on the stack: mode active explores near active.targets_kmh where the loaded
+// ensemble disagrees, reports its dwells in diagnostics, and goes idle after active.budget_s;
+// with no ensemble it is refused.
+TEST(ControllerNode, ActiveExploresNearTheTargetsWithTheLoadedEnsembleThenGoesIdle) {
+  const std::string file = testing::TempDir() + "/controller_active_it.ddcnet";
+  ddcnet::save_ensemble(train_tiny_ensemble(3), file);
+  Rig rig(kActiveDomain, {param("mode", std::string("pid1")), param("target_kmh", kTargetKmh),
+                          param("arm_on_activate", true), param("model_file", file),
+                          param("active.targets_kmh", std::vector<double>{4.0}), param("active.dwell_s", 1.0),
+                          param("active.budget_s", 3.0)});
+  rig.bring_up();
+  if (testing::Test::HasFatalFailure()) return;
+  rig.run_for(0.4);
+  const core::SetResult accepted = rig.node->parameters().set({{"mode", std::string("active")}});
+  ASSERT_TRUE(accepted.successful) << accepted.reason;
+  const double from = rig.now_s();
+  rig.run_for(4.6);
+  ASSERT_TRUE(eventually([&] { return rig.status_after(rig.now_s() - 0.3).size() >= 1; }));
+  int active = 0, idle_after = 0;
+  std::set<double> levels;
+  for (const ControllerStatus& s : rig.status_after(from)) {
+    if (s.mode() == "active") {
+      ++active;
+      EXPECT_GE(s.target_kmh(), 4.0 * 0.8 - 1e-9);
+      EXPECT_LE(s.target_kmh(), 4.0 * 1.2 + 1e-9);
+      EXPECT_GE(s.command_deg(), 0.0);
+      EXPECT_LE(s.command_deg(), 50.0);
+      levels.insert(s.target_kmh());
+    } else if (active > 0) {
+      EXPECT_EQ(s.mode(), "idle");
+      ++idle_after;
+    }
+  }
+  std::cout << "[ measured ] active: " << active << " ticks at " << levels.size() << " levels, then " << idle_after
+            << " idle ticks\n";
+  EXPECT_GE(active, 12) << "15 ticks in 3 s at 5 Hz (status is best effort)";
+  EXPECT_LE(active, 15) << "no tick beyond active.budget_s";
+  EXPECT_GE(idle_after, 3);
+  EXPECT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    for (const auto& st : a.status()) {
+      if (st.name() == "controller" && test::diagnostic_value(st, "active").find("dwells") != std::string::npos) return true;
+    }
+    return false;
+  }, 10s)) << "the diagnostics never said where mode active went";
+
+  // A single network cannot say where it is unsure: mode active is refused, naming why.
+  const std::string bytes = ddcnet::serialize_model(train_tiny_ensemble(1).members().front());
+  rig.publish_model(model_message(bytes, 1, ddcnet::fnv1a64(bytes)));
+  ASSERT_TRUE(rig.diagnostics.wait_for([](const DiagnosticArray& a) {
+    return model_text_is(a, "trainer/model version 1", "");
+  }, 10s));
+  const core::SetResult refused = rig.node->parameters().set({{"mode", std::string("active")}});
+  EXPECT_FALSE(refused.successful);
+  EXPECT_NE(refused.reason.find("ensemble of at least 2"), std::string::npos) << refused.reason;
+  std::remove(file.c_str());
+}
+
 }  // namespace ddc::controller
