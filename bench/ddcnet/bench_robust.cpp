@@ -4,6 +4,11 @@
 //   BM_TrainStructured      the structured model: ARX fit + 3 networks on its residual
 //   BM_AdaptUpdate          one online adaptation update (ddc.adapt defaults: 5 steps on the
 //                           newest 12 s, validation on the newest 3 s) of the 3-network ensemble
+//   BM_TrainActiveAcquisition  item 3's training cost: the ensemble of the first 40 s (200
+//                           rows) that picks the dwells, then the final one on all 300 rows
+//   BM_ActiveSwitch         the active part's one-off work at the switch (ActiveExplorer's
+//                           first active step): the steady-state command and the spread of 16
+//                           probe sequences at each of 10 candidate levels, with a given model
 //   BM_DdcStep/<variant>    DdcController::step with config/ddc_best.yaml's parameters on a
 //                           simulated lag plant; variant 0 = ddc_best, 1 = + online adaptation
 //                           (every 5th step also runs an update), 2 = + trust gate; counters
@@ -17,6 +22,8 @@
 #include <random>
 #include <vector>
 
+#include "ddc/control/scheduled_explorer.hpp"
+#include "ddc/controller/active_explorer.hpp"
 #include "ddc/controller/controller_params.hpp"
 #include "ddc/controller/ddc_controller.hpp"
 #include "ddc/core/parameters.hpp"
@@ -113,6 +120,35 @@ void BM_TrainStructured(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_TrainStructured)->Unit(benchmark::kMillisecond);
+
+void BM_TrainActiveAcquisition(benchmark::State& state) {
+  const std::vector<ddcnet::StreamRow> rows = exploration(2);
+  const std::vector<ddcnet::StreamRow> first(rows.begin(), rows.begin() + kRows * 2 / 3);
+  for (auto _ : state) {
+    const auto model_of_first_part = ddcnet::train_ensemble(first, best_shape(), {}, 3);
+    const auto final_model = ddcnet::train_ensemble(rows, best_shape(), {}, 3);
+    benchmark::DoNotOptimize(model_of_first_part.front().best_test_loss);
+    benchmark::DoNotOptimize(final_model.front().best_test_loss);
+  }
+}
+BENCHMARK(BM_TrainActiveAcquisition)->Unit(benchmark::kMillisecond);
+
+void BM_ActiveSwitch(benchmark::State& state) {
+  controller::ActiveAcquisitionParams active;  // the defaults: 2 targets x 5 levels, 16 probes
+  control::ScheduledExplorerParams scheduled;
+  control::ControlContext ctx;
+  const double target = 5.0;
+  ctx.target_kmh = std::span<const double>(&target, 1);
+  ctx.last_command_deg = 12.0;
+  double t = 0;
+  for (auto _ : state) {
+    controller::ActiveExplorer explorer(scheduled, active, 20.0, best_ensemble(), /*skip_first_part=*/true);
+    ctx.time_s = t;
+    t += kPeriodS;
+    benchmark::DoNotOptimize(explorer.step(ctx));  // the first step scores every candidate
+  }
+}
+BENCHMARK(BM_ActiveSwitch)->Unit(benchmark::kMillisecond);
 
 void BM_AdaptUpdate(benchmark::State& state) {
   const controller::AdaptParams a;  // the defaults of config/controller.yaml
