@@ -27,6 +27,11 @@ control::RandomExplorerParams active_part_rule(control::RandomExplorerParams ran
   return random;
 }
 
+const ActiveAcquisitionParams& validated(const ActiveAcquisitionParams& active) {
+  active.validate();
+  return active;
+}
+
 }  // namespace
 
 void ActiveAcquisitionParams::validate(const std::string& prefix) const {
@@ -72,14 +77,14 @@ double ActiveExplorer::level_spread(const ddcnet::Ensemble& model, double level_
 
 ActiveExplorer::ActiveExplorer(control::ScheduledExplorerParams scheduled, const ActiveAcquisitionParams& active,
                                double budget_s, ActiveFit fit)
-    : scheduled_params_([&] {
+    : active_(validated(active)),
+      scheduled_params_([&] {
         scheduled.schedule.budget_s = budget_s * (1.0 - active.fraction);
         return scheduled;
       }()),
-      active_(active),
       switch_s_(budget_s * (1.0 - active.fraction)),
       fit_(std::move(fit)),
-      scheduled_((active.validate(), scheduled_params_)),
+      scheduled_(scheduled_params_),
       random_(active_part_rule(scheduled_params_.random)) {
   if (!(std::isfinite(budget_s) && budget_s > 0)) {
     throw control::ControlError("exploration budget = " + number(budget_s) + " s: must be > 0");
@@ -89,14 +94,14 @@ ActiveExplorer::ActiveExplorer(control::ScheduledExplorerParams scheduled, const
 
 ActiveExplorer::ActiveExplorer(control::ScheduledExplorerParams scheduled, const ActiveAcquisitionParams& active,
                                double budget_s, const ddcnet::Ensemble& model, bool skip_first_part)
-    : scheduled_params_([&] {
+    : active_(validated(active)),
+      scheduled_params_([&] {
         scheduled.schedule.budget_s = skip_first_part ? budget_s : budget_s * (1.0 - active.fraction);
         return scheduled;
       }()),
-      active_(active),
       switch_s_(skip_first_part ? 0.0 : budget_s * (1.0 - active.fraction)),
       given_(model),
-      scheduled_((active.validate(), scheduled_params_)),
+      scheduled_(scheduled_params_),
       random_(active_part_rule(scheduled_params_.random)) {
   if (!(std::isfinite(budget_s) && budget_s > 0)) {
     throw control::ControlError("exploration budget = " + number(budget_s) + " s: must be > 0");

@@ -103,8 +103,8 @@ class ActiveExplorer final : public control::Controller {
   void start_active();
   void next_dwell(double elapsed_s);
 
+  ActiveAcquisitionParams active_;  // first: validated before the rest is built from it
   control::ScheduledExplorerParams scheduled_params_;
-  ActiveAcquisitionParams active_;
   double switch_s_;
   ActiveFit fit_;
   std::optional<ddcnet::Ensemble> given_;
