@@ -5,8 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${DDC_BUILD_DIR:-build}
 scripts/build.sh
-# -LE secure_stack: the DDS-Security stack test, run on its own (test/e2e/CMakeLists.txt says why).
-ctest --test-dir "$build_dir" --output-on-failure -j "${DDC_JOBS:-$(nproc)}" --timeout 300 -LE secure_stack
+ctest --test-dir "$build_dir" --output-on-failure -j "${DDC_JOBS:-$(nproc)}" --timeout 300
 if [[ -x scripts/fuzz.sh ]]; then
   scripts/fuzz.sh
 fi
