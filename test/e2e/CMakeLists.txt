@@ -71,7 +71,7 @@ target_link_libraries(test_secure_bringup PRIVATE stack_experiment_client GTest:
 add_dependencies(test_secure_bringup ddc_launch ddcctl lifecycle_manager plant_sim
   vehicle_can_adapter muscle_actuator_adapter dataset_recorder trainer controller foxglove_bridge)
 # The secure stack's own test (label secure_stack: `ctest -L secure_stack` runs it alone) was left
-# out of the default run until it passed 10 runs in a row (it then passed 11): with Fast DDS
+# out of the default run until it passed 10 runs in a row (as it since has): with Fast DDS
 # 2.9.1's default discovery a pair of secure participants discovered at the same moment never
 # authenticated (a race in its SecurityManager, README "Secure bringup"); the test runs the
 # stack on unicast-only discovery (config/dds/udp_loopback_unicast.xml), which avoids it.
