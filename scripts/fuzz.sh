@@ -7,6 +7,8 @@
 #   DDC_FUZZ_RUNS      run each fuzzer for this many executions instead (e.g. 1000000)
 #   DDC_FUZZERS        the fuzzers to run (default: all, the list below)
 #   DDC_FUZZ_BUILD_DIR build directory (default build-fuzz)
+#   DDC_FUZZ_SEED      libFuzzer's -seed (default 1: the same inputs in the same order on every
+#                      run, so a CI failure reproduces; 0 = a random seed, for exploring runs)
 #   --seeds            rewrite the binary seeds (models, ensembles, CDR requests) of fuzz/corpus
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -43,6 +45,6 @@ for f in "${fuzzers[@]}"; do
   esac
   echo "== $f (${DDC_FUZZ_RUNS:+$DDC_FUZZ_RUNS runs}${DDC_FUZZ_RUNS:-$seconds s})"
   # TMPDIR: the loaders' scratch files (fuzz/fuzz_support.hpp) stay inside the run's directory.
-  TMPDIR="$work" "$build_dir/fuzz/$f" "${bound[@]}" -timeout=30 -rss_limit_mb=2048 -print_final_stats=1 \
+  TMPDIR="$work" "$build_dir/fuzz/$f" "${bound[@]}" -seed="${DDC_FUZZ_SEED:-1}" -timeout=30 -rss_limit_mb=2048 -print_final_stats=1 \
     -artifact_prefix="$artifacts/$f-" "$work/$f" "fuzz/corpus/$f"
 done
