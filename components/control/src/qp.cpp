@@ -76,7 +76,8 @@ DenseQp::DenseQp(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A, const QpSet
   const Eigen::Index m = A.rows();
   At_ = A_.transpose();
   kkt_.resize(n, n);
-  llt_ = Eigen::LLT<Eigen::MatrixXd>(n);
+  // llt_ gets its storage at the first factor() below (no LLT(n) temporary: Eigen 3.4's sized
+  // constructor leaves its info field uninitialized, and moving it is undefined — UBSan).
   rho_vec_ = Eigen::VectorXd::Constant(m, settings_.rho);
   rho_inv_ = rho_vec_.cwiseInverse();
   equality_ = Eigen::VectorXd::Zero(m);
