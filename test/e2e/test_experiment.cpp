@@ -869,7 +869,9 @@ TEST(MakeTable, ShippedTableIsTheNominalPlantsTable) {
   for (std::size_t row = 0; row < built.angles_deg().size(); ++row) {
     EXPECT_EQ(shipped.angles_deg()[row], built.angles_deg()[row]);
     for (std::size_t m = 0; m < built.muscle_count(); ++m) {
-      EXPECT_EQ(shipped.row_lengths_m(row)[m], built.row_lengths_m(row)[m])
+      // Within a picometre, not bit for bit: the sanitizer builds' -O1 contracts the geometry's
+      // floating point differently (1 ulp), and any real change of the table is far larger.
+      EXPECT_NEAR(shipped.row_lengths_m(row)[m], built.row_lengths_m(row)[m], 1e-12)
           << "row " << row << "; regenerate with: ddc_experiment make-table";
     }
   }
