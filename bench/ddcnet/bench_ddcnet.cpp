@@ -11,6 +11,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench_step_times.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -61,41 +63,14 @@ const Model& trained_model() {
   return model;
 }
 
-double thread_cpu_us() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) * 1e6 + static_cast<double>(t.tv_nsec) * 1e-3;
-}
-
-double percentile(std::vector<double> values, double p) {
-  std::sort(values.begin(), values.end());
-  const auto index = static_cast<std::size_t>(p * static_cast<double>(values.size()));
-  return values[std::min(values.size() - 1, index)];
-}
-
 // Times `step` once per iteration: wall time, and this thread's CPU time per step (on a
 // shared machine the wall p99 mostly measures preemption by other processes, the CPU p99 the
 // code); reports their p50/p99 as counters.
 template <typename Step>
 void time_steps(benchmark::State& state, Step&& step) {
-  std::vector<double> wall_us, cpu_us;
-  wall_us.reserve(1 << 20);
-  cpu_us.reserve(1 << 20);
-  for (auto _ : state) {
-    const double cpu_start = thread_cpu_us();
-    const auto start = std::chrono::steady_clock::now();
-    step();
-    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
-    const double cpu = thread_cpu_us() - cpu_start;
-    if (wall_us.size() < wall_us.capacity()) {
-      wall_us.push_back(elapsed.count() * 1e6);
-      cpu_us.push_back(cpu);
-    }
-  }
-  state.counters["p50_us"] = percentile(wall_us, 0.50);
-  state.counters["p99_us"] = percentile(wall_us, 0.99);
-  state.counters["cpu_p50_us"] = percentile(cpu_us, 0.50);
-  state.counters["cpu_p99_us"] = percentile(cpu_us, 0.99);
+  bench::StepTimes times(1 << 20);
+  for (auto _ : state) times.time(step);
+  times.report(state);
 }
 
 void BM_ControlStep(benchmark::State& state) {

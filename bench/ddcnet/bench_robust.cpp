@@ -16,6 +16,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench_step_times.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <ctime>
@@ -87,18 +89,6 @@ const ddcnet::Ensemble& best_ensemble() {
   static const ddcnet::Ensemble ensemble =
       ddcnet::make_ensemble(ddcnet::train_ensemble(exploration(1), best_shape(), {}, 3));
   return ensemble;
-}
-
-double thread_cpu_us() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) * 1e6 + static_cast<double>(t.tv_nsec) * 1e-3;
-}
-
-double percentile(std::vector<double> values, double p) {
-  std::sort(values.begin(), values.end());
-  const auto index = static_cast<std::size_t>(p * static_cast<double>(values.size()));
-  return values[std::min(values.size() - 1, index)];
 }
 
 void BM_TrainBestEnsemble(benchmark::State& state) {
@@ -184,9 +174,7 @@ void BM_DdcStep(benchmark::State& state) {
   LagPlant plant(5);
   const double target = 10.0;
   double last = 0, time_s = 0;
-  std::vector<double> wall_us, cpu_us;
-  wall_us.reserve(1 << 16);
-  cpu_us.reserve(1 << 16);
+  bench::StepTimes times(1 << 16);
   long steps = 0;
   for (auto _ : state) {
     // A fresh run every 30 s of controller time, as ddc_experiment's evaluation runs.
@@ -200,24 +188,13 @@ void BM_DdcStep(benchmark::State& state) {
     ctx.state = plant.state();
     ctx.target_kmh = std::span(&target, 1);
     ctx.last_command_deg = last;
-    const double cpu_start = thread_cpu_us();
-    const auto start = std::chrono::steady_clock::now();
-    last = ddc.step(ctx);
-    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
-    const double cpu = thread_cpu_us() - cpu_start;
-    if (wall_us.size() < wall_us.capacity()) {
-      wall_us.push_back(elapsed.count() * 1e6);
-      cpu_us.push_back(cpu);
-    }
+    times.time([&] { last = ddc.step(ctx); });
     plant.step(last);
     time_s += kPeriodS;
     ++steps;
   }
-  state.counters["p50_us"] = percentile(wall_us, 0.50);
-  state.counters["p99_us"] = percentile(wall_us, 0.99);
-  state.counters["cpu_p50_us"] = percentile(cpu_us, 0.50);
-  state.counters["cpu_p99_us"] = percentile(cpu_us, 0.99);
-  state.counters["max_us"] = percentile(wall_us, 1.0);
+  times.report(state);
+  state.counters["max_us"] = times.max_wall_us();
 }
 BENCHMARK(BM_DdcStep)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
 

@@ -10,6 +10,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench_step_times.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <ctime>
@@ -40,22 +42,8 @@ IoSeries random_rule_data(int rows, std::uint64_t seed) {
   return s;
 }
 
-double thread_cpu_us() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) * 1e6 + static_cast<double>(t.tv_nsec) * 1e-3;
-}
-
-double percentile(std::vector<double> values, double p) {
-  std::sort(values.begin(), values.end());
-  const auto index = static_cast<std::size_t>(p * static_cast<double>(values.size()));
-  return values[std::min(values.size() - 1, index)];
-}
-
 void time_closed_loop(benchmark::State& state, PredictiveController& controller) {
-  std::vector<double> wall_us, cpu_us;
-  wall_us.reserve(1 << 20);
-  cpu_us.reserve(1 << 20);
+  bench::StepTimes times(1 << 20);
   std::vector<double> commands(3, 0.0);
   double v = 0, time_s = 0, iterations = 0, steps = 0;
   const double target = 10.0;
@@ -67,15 +55,8 @@ void time_closed_loop(benchmark::State& state, PredictiveController& controller)
     ctx.state.speed_kmh = v + noise(rng);
     ctx.last_command_deg = commands.back();
     ctx.target_kmh = std::span<const double>(&target, 1);
-    const double cpu_start = thread_cpu_us();
-    const auto start = std::chrono::steady_clock::now();
-    const double u = controller.step(ctx);
-    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
-    const double cpu = thread_cpu_us() - cpu_start;
-    if (wall_us.size() < wall_us.capacity()) {
-      wall_us.push_back(elapsed.count() * 1e6);
-      cpu_us.push_back(cpu);
-    }
+    double u = 0;
+    times.time([&] { u = controller.step(ctx); });
     iterations += controller.last_solution().qp.iterations;
     steps += 1;
     // The lag the data came from; every 200 ticks (40 s) the run starts again from rest.
@@ -88,10 +69,7 @@ void time_closed_loop(benchmark::State& state, PredictiveController& controller)
       commands.assign(3, 0.0);
     }
   }
-  state.counters["p50_us"] = percentile(wall_us, 0.50);
-  state.counters["p99_us"] = percentile(wall_us, 0.99);
-  state.counters["cpu_p50_us"] = percentile(cpu_us, 0.50);
-  state.counters["cpu_p99_us"] = percentile(cpu_us, 0.99);
+  times.report(state);
   state.counters["qp_iterations"] = iterations / std::max(1.0, steps);
 }
 
