@@ -129,6 +129,7 @@ void ActiveExplorer::reset() {
 
 void ActiveExplorer::start_active() {
   model_ = given_ ? *given_ : fit_(rows_);
+  rows_ = {};  // only the fit needed them
   if (model_->size() < 2) {
     throw control::ControlError("active exploration: the fitted model has " + std::to_string(model_->size()) +
                                 " member(s); its spread needs an ensemble of at least 2");
@@ -190,8 +191,10 @@ double ActiveExplorer::step(const control::ControlContext& ctx) {
     active.target_kmh = std::span<const double>(&target, 1);
     command = random_.step(active);
   }
-  rows_.push_back(ddcnet::StreamRow{ctx.time_s, ctx.state.speed_kmh, ctx.state.accel_mps2, ctx.state.ankle_deg,
-                                    ctx.state.ankle_vel_dps, command, current_target_kmh_});
+  if (!model_ && !given_) {
+    rows_.push_back(ddcnet::StreamRow{ctx.time_s, ctx.state.speed_kmh, ctx.state.accel_mps2, ctx.state.ankle_deg,
+                                      ctx.state.ankle_vel_dps, command, current_target_kmh_});
+  }
   return command;
 }
 

@@ -164,8 +164,10 @@ ActivePart run_active_exploration(plant::Plant& plant, const control::ScheduledE
   };
   controller::ActiveExplorer explorer(scheduled, active, config.exploration_duration_s, fit);
   ActivePart part;
-  part.episode = run_episode(plant, explorer, mapper, spec);
-  for (std::size_t i = 0; i < part.episode.rows.size(); ++i) part.episode.rows[i].target_kmh = explorer.rows()[i].target_kmh;
+  std::vector<double> targets;  // the target each tick followed: the schedule's, then the dwell's
+  part.episode = run_episode(plant, explorer, mapper, spec,
+                             [&](const ddcnet::StreamRow&) { targets.push_back(explorer.current_target_kmh()); });
+  for (std::size_t i = 0; i < part.episode.rows.size(); ++i) part.episode.rows[i].target_kmh = targets[i];
   part.switch_s = explorer.switch_s();
   part.dwells = static_cast<int>(explorer.dwells().size());
 

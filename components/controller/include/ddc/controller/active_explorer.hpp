@@ -89,8 +89,6 @@ class ActiveExplorer final : public control::Controller {
   /// Elapsed time [s] at which the active part starts.
   double switch_s() const { return switch_s_; }
   const std::vector<ActiveDwell>& dwells() const { return dwells_; }
-  /// The rows stepped through since reset(), each with the target its tick followed.
-  const std::vector<ddcnet::StreamRow>& rows() const { return rows_; }
   /// Every candidate level and its undiscounted score (after the switch; empty before).
   const std::vector<std::pair<double, double>>& candidate_spreads() const { return candidates_; }
 
@@ -112,7 +110,7 @@ class ActiveExplorer final : public control::Controller {
   control::RandomExplorer random_;
 
   std::optional<ddcnet::Ensemble> model_;
-  std::vector<ddcnet::StreamRow> rows_;
+  std::vector<ddcnet::StreamRow> rows_;  // the first part's, for the fit (released after it)
   std::vector<std::pair<double, double>> candidates_;  // level, spread
   std::vector<double> commands_;                       // c(level) per candidate
   std::vector<int> visits_;
