@@ -82,6 +82,20 @@ class ChildProcess {
     return f;
   }
 
+  /// For a failure message: whether the child still runs (or how it ended), and its output so
+  /// far. Does not reap it.
+  std::string describe() const {
+    std::string state = "running";
+    siginfo_t info{};
+    if (reaped_) {
+      state = "reaped";
+    } else if (waitid(P_PID, static_cast<id_t>(pid_), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == pid_) {
+      state = info.si_code == CLD_EXITED ? "exited with status " + std::to_string(info.si_status)
+                                         : "killed by signal " + std::to_string(info.si_status);
+    }
+    return "child " + std::to_string(pid_) + " (" + state + "), output so far:\n" + output();
+  }
+
   std::string output() const {
     std::ifstream in(output_path_);
     std::stringstream s;

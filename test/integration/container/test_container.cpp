@@ -69,6 +69,8 @@ class Rig {
     options.discovery_listener = &participants_;
     context_ = core::Context::create(options);
   }
+  /// Service failures then carry @p child's state and output (a container that never answered).
+  void watch(const ChildProcess& child) { child_ = &child; }
   srv::LoadNode_Response load(const std::string& plugin, const std::string& name,
                               std::vector<core::Parameter> parameters = {}, std::vector<std::string> files = {},
                               bool activate = false) {
@@ -81,17 +83,17 @@ class Rig {
     for (const auto& p : parameters) msgs.push_back(core::to_msg(p));
     request.parameters(msgs);
     request.activate(activate);
-    return client.call(request, 30s);
+    return explained([&] { return client.call(request, 30s); });
   }
   srv::UnloadNode_Response unload(std::uint64_t id) {
     core::Client<srv::UnloadNode_Request, srv::UnloadNode_Response> client(context_, "comp/_container/unload_node");
     srv::UnloadNode_Request request;
     request.unique_id(id);
-    return client.call(request, 30s);
+    return explained([&] { return client.call(request, 30s); });
   }
   srv::ListNodes_Response list() {
     core::Client<srv::ListNodes_Request, srv::ListNodes_Response> client(context_, "comp/_container/list_nodes");
-    return client.call(srv::ListNodes_Request(), kCallTimeout);
+    return explained([&] { return client.call(srv::ListNodes_Request(), kCallTimeout); });
   }
   std::string state(const std::string& node, std::chrono::seconds timeout = 5s) {
     try {
@@ -112,15 +114,27 @@ class Rig {
   Participants& participants() { return participants_; }
 
  private:
+  template <class Call>
+  auto explained(Call call) -> decltype(call()) {
+    try {
+      return call();
+    } catch (const core::ServiceError& e) {
+      if (child_ == nullptr) throw;
+      throw std::runtime_error(std::string(e.what()) + "\ncontainer " + child_->describe());
+    }
+  }
+  const ChildProcess* child_ = nullptr;
   Participants participants_;  // outlives the participant
   std::shared_ptr<core::Context> context_;
 };
 
 ChildProcess container() { return ChildProcess(DDC_CONTAINER_PATH, {"--name", "comp"}); }
 
+
 TEST(Container, RunsTwoTalkersOnOneParticipantEachWithItsOwnServicesAndParameters) {
   Rig rig(120);
   ChildProcess comp = container();
+  rig.watch(comp);
   const auto a = rig.load(kTalker, "talker_a", {{"rate_hz", 5.0}});
   ASSERT_TRUE(a.success()) << a.error_message();
   const auto b = rig.load(kTalker, "talker_b", {{"prefix", std::string("bee")}}, {}, true);
@@ -159,6 +173,7 @@ TEST(Container, RunsTwoTalkersOnOneParticipantEachWithItsOwnServicesAndParameter
 TEST(Container, BadLoadsFailWithAClearErrorAndLoadNothing) {
   Rig rig(121);
   ChildProcess comp = container();
+  rig.watch(comp);
   const auto plugin = rig.load("ddc::nope::Node", "x");
   EXPECT_FALSE(plugin.success());
   EXPECT_NE(plugin.error_message().find("unknown plugin 'ddc::nope::Node'"), std::string::npos) << plugin.error_message();
@@ -189,6 +204,7 @@ TEST(Container, BadLoadsFailWithAClearErrorAndLoadNothing) {
 TEST(Container, SigtermShutsEveryLoadedNodeDownInReverseLoadOrder) {
   Rig rig(122);
   ChildProcess comp = container();
+  rig.watch(comp);
   ASSERT_TRUE(rig.load(kTalker, "talker_a", {}, {}, true).success());
   ASSERT_TRUE(rig.load(kTalker, "talker_b", {}, {}, true).success());
   comp.signal(SIGTERM);
@@ -229,6 +245,7 @@ TEST(Container, ListsPluginsAndChecksParametersWithoutJoiningTheDomain) {
 TEST(Container, DdcctlComponentLoadListUnload) {
   Rig rig(123);
   ChildProcess comp = container();
+  rig.watch(comp);
   const auto ddcctl = [](std::vector<std::string> args) { return ddc::test::run(DDC_DDCCTL_PATH, args, 60000ms); };
   const auto load = ddcctl({"component", "load", "comp", kTalker, "--name", "talker_c", "-p", "rate_hz:=4.0", "--activate"});
   ASSERT_EQ(load.exit_code, 0) << load.output;
