@@ -9,6 +9,7 @@ vehicle_can_adapter:
     udp:
       bind_host: 127.0.0.1      # receive-only: the adapter never sends a datagram
       port: 20000               # cannelloni's default port
+      receive_buffer_bytes: 1048576  # SO_RCVBUF; a stalled reader loses datagrams once it is full
     log:
       file: ""                  # candump -L file (transport: log)
       interface: ""             # replay only this interface's records; "" = all

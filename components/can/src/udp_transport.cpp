@@ -34,6 +34,19 @@ UdpTransport::UdpTransport(UdpTransportOptions options) : options_(std::move(opt
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (fd_ < 0) throw TransportError("udp: socket() failed: " + detail::errno_text(errno));
   const int on = 1;
+  if (options_.receive_buffer_bytes < 0) {
+    ::close(fd_);
+    fd_ = -1;
+    throw TransportError("udp: receive_buffer_bytes = " + std::to_string(options_.receive_buffer_bytes) +
+                         ": must be >= 0");
+  }
+  if (options_.receive_buffer_bytes > 0 &&
+      ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &options_.receive_buffer_bytes, sizeof options_.receive_buffer_bytes) != 0) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    throw TransportError("udp: SO_RCVBUF " + std::to_string(options_.receive_buffer_bytes) + ": " + detail::errno_text(err));
+  }
   if (::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof on) != 0 ||
       ::bind(fd_, reinterpret_cast<const sockaddr*>(&local), sizeof local) != 0) {
     const int err = errno;
@@ -49,6 +62,13 @@ UdpTransport::UdpTransport(UdpTransportOptions options) : options_(std::move(opt
 }
 
 UdpTransport::~UdpTransport() { close(); }
+
+int UdpTransport::receive_buffer_bytes() const {
+  int bytes = 0;
+  socklen_t len = sizeof bytes;
+  if (fd_ < 0 || ::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &bytes, &len) != 0) return 0;
+  return bytes;
+}
 
 void UdpTransport::close() {
   if (fd_ >= 0) ::close(fd_);

@@ -19,6 +19,7 @@ std::unique_ptr<can::CanTransport> open_receive_transport(const TransportConfig&
       if (config.udp_port == 0) throw TransportConfigError("udp.port = 0: must be 1..65535");
       can::UdpTransportOptions options;
       options.bind_host = config.udp_bind_host;
+      options.receive_buffer_bytes = config.udp_receive_buffer_bytes;
       options.bind_port = config.udp_port;
       // No remote: send() throws, so nothing can reach the bus from here.
       return std::make_unique<can::UdpTransport>(options);

@@ -82,6 +82,13 @@ void VehicleCanAdapterNode::declare_parameters() {
                        "127.0.0.1");
   declare<std::int64_t>(ParameterSpec("udp.port", "UDP port to receive on (transport = udp)").integer_range_of(1, 65535),
                         20000);
+  declare<std::int64_t>(
+      ParameterSpec("udp.receive_buffer_bytes",
+                    "socket receive buffer to ask for (transport = udp): datagrams arriving while it is full are lost "
+                    "(the diagnostics' transport_datagrams_lost); the kernel caps it at net.core.rmem_max; 0 = kernel "
+                    "default [bytes]")
+          .integer_range_of(0, 64 << 20),
+      1 << 20);
   declare<std::string>(ParameterSpec("log.file", "candump -L file to replay (transport = log)"), "");
   declare<std::string>(ParameterSpec("log.interface", "replay only records of this interface; empty = all"), "");
   declare<double>(ParameterSpec("log.rate", "replay speed: 1 = as recorded, 2 = twice as fast, 0 = as fast as read")
@@ -125,6 +132,7 @@ VehicleCanAdapterNode::CallbackReturn VehicleCanAdapterNode::on_configure(State)
     t.interface = get<std::string>("interface");
     t.udp_bind_host = get<std::string>("udp.bind_host");
     t.udp_port = static_cast<std::uint16_t>(get<std::int64_t>("udp.port"));
+    t.udp_receive_buffer_bytes = static_cast<int>(get<std::int64_t>("udp.receive_buffer_bytes"));
     t.log_file = get<std::string>("log.file");
     t.log_interface = get<std::string>("log.interface");
     if (t.kind == TransportKind::kLog && t.log_file.empty()) {
@@ -184,6 +192,7 @@ VehicleCanAdapterNode::CallbackReturn VehicleCanAdapterNode::on_activate(State) 
   }
   tracker_->start(node_now());
   reported_level_.reset();
+  transport_stats_ = {};  // a new transport counts from zero
   running_ = true;
   stop_reader_ = false;
   reader_ = std::thread([this] { read_loop(); });
@@ -239,12 +248,12 @@ void VehicleCanAdapterNode::read_loop() {
         // Decoding runs serialised with the node's other callbacks; inline when the executor is
         // idle (no thread hop), else queued. Neither blocks this thread.
 #if DDC_LATENCY_TRACE
-        auto task = [this, frame = r.frame, received_ns = core::trace::now_ns()] {
+        auto task = [this, frame = r.frame, stats = transport_->stats(), received_ns = core::trace::now_ns()] {
           trace_received_ns_ = received_ns;
-          on_frame(frame);
+          on_frame(frame, stats);
         };
 #else
-        auto task = [this, frame = r.frame] { on_frame(frame); };
+        auto task = [this, frame = r.frame, stats = transport_->stats()] { on_frame(frame, stats); };
 #endif
         if (!executor().try_run_inline(task)) executor().post(std::move(task));
       } else if (r.status == can::ReceiveStatus::kEndOfStream) {
@@ -264,8 +273,9 @@ void VehicleCanAdapterNode::read_loop() {
   }
 }
 
-void VehicleCanAdapterNode::on_frame(const can::CanFrame& frame) {
+void VehicleCanAdapterNode::on_frame(const can::CanFrame& frame, const can::TransportStats& transport) {
   if (!running_) return;
+  transport_stats_ = transport;
   const std::uint64_t dropped_before = tracker_->counters().dropped();
   if (const auto sample = tracker_->on_frame(frame, node_now())) {
 #if DDC_LATENCY_TRACE
@@ -321,6 +331,11 @@ void VehicleCanAdapterNode::report_health() {
                   {"frames_lost", std::to_string(c.frames_lost)},
                   {"frames_ignored", std::to_string(c.ignored)},
                   {"stale_events", std::to_string(c.stale_events)},
+                  // Below the bus: what the transport lost or rejected (cannelloni sequence gaps,
+                  // a full socket buffer), so that a counter jump can be told from a bus fault.
+                  {"transport_datagrams_lost", std::to_string(transport_stats_.lost)},
+                  {"transport_malformed", std::to_string(transport_stats_.malformed)},
+                  {"transport_out_of_order", std::to_string(transport_stats_.out_of_order)},
                   {"valid", tracker_->stale() ? "false" : "true"}});
 }
 

@@ -2,12 +2,18 @@
 // vehicle/state and diagnostics out; its lifecycle and its parameter checks.
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "adapter_test_util.hpp"
+#include "ddc/can/cannelloni.hpp"
 #include "ddc/can/candump.hpp"
 #include "ddc/can/checks.hpp"
 #include "ddc/can/dbc.hpp"
@@ -25,12 +31,13 @@ using test::eventually;
 using VehicleState = ddc_msgs::msg::VehicleState;
 using DiagnosticArray = diagnostic_msgs::msg::DiagnosticArray;
 
-// Domains 60–63 and 69 are this file's (no other test uses them).
+// Domains 60–63, 69 and 167 are this file's (no other test uses them).
 constexpr int kUdpDomain = 60;
 constexpr int kLogDomain = 61;
 constexpr int kLifecycleDomain = 62;
 constexpr int kParameterDomain = 63;
 constexpr int kShippedFileDomain = 69;
+constexpr int kTransportLossDomain = 167;
 
 constexpr auto kFramePeriod = 20ms;
 constexpr int kPeriods = 20;
@@ -196,6 +203,71 @@ TEST(VehicleCanAdapterNode, PublishesUdpFramesDropsABadChecksumGoesStaleAndRecov
   EXPECT_TRUE(diagnostics.wait_for([&](const auto& a) { return has_node_status(a, "vca_udp", "stale_events", "1"); }));
   EXPECT_TRUE(node->trigger(core::Transition::Deactivate).succeeded());
   EXPECT_TRUE(node->trigger(core::Transition::InactiveShutdown).succeeded());
+}
+
+/// Sends cannelloni datagrams with sequence numbers of the test's choosing (a gap = datagrams
+/// the network lost), and raw bytes (a malformed datagram).
+class RawCannelloniSender {
+ public:
+  explicit RawCannelloniSender(std::uint16_t port) : fd_(::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0)) {
+    to_.sin_family = AF_INET;
+    to_.sin_port = htons(port);
+    inet_pton(AF_INET, "127.0.0.1", &to_.sin_addr);
+  }
+  ~RawCannelloniSender() { ::close(fd_); }
+  RawCannelloniSender(const RawCannelloniSender&) = delete;
+  RawCannelloniSender& operator=(const RawCannelloniSender&) = delete;
+  void send(const can::CanFrame& frame, std::uint8_t sequence) {
+    bytes(can::encode_cannelloni(std::span<const can::CanFrame>(&frame, 1), sequence));
+  }
+  void bytes(const std::vector<std::uint8_t>& datagram) {
+    ASSERT_EQ(::sendto(fd_, datagram.data(), datagram.size(), 0, reinterpret_cast<const sockaddr*>(&to_), sizeof to_),
+              static_cast<ssize_t>(datagram.size()));
+  }
+
+ private:
+  int fd_;
+  sockaddr_in to_{};
+};
+
+TEST(VehicleCanAdapterNode, TellsDatagramsTheNetworkLostFromFaultsOnTheBus) {
+  auto node_context = test::loopback_context(kTransportLossDomain, "adapter");
+  auto probe_context = test::loopback_context(kTransportLossDomain, "probe");
+  Collector<DiagnosticArray> diagnostics(probe_context, "diagnostics", core::qos::kEvent);
+  const std::uint16_t port = free_udp_port();
+  auto node = make_adapter(node_context, "vca_loss", {param("transport", "udp"), param("udp.port", std::int64_t{port})});
+  ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
+  ASSERT_TRUE(node_reaches_probe(diagnostics, "vca_loss")) << "no diagnostics from the configured node";
+  ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
+
+  // One frame per datagram, as plant_sim sends them. Periods 4 and 5 never arrive: their 6
+  // datagrams are "lost on the network" (a sequence gap of 6), and every message's counter jumps
+  // by 2 periods. A malformed datagram is rejected by the transport and does not advance it.
+  ComsEcu ecu;
+  RawCannelloniSender sender(port);
+  std::uint8_t sequence = 0;
+  for (int k = 0; k < 10; ++k) {
+    for (const auto& f : ecu.period(k, 0ns)) {
+      if (k != 4 && k != 5) sender.send(f, sequence);
+      ++sequence;
+    }
+    if (k == 7) sender.bytes({0x02, 0x01});  // a truncated cannelloni header
+    std::this_thread::sleep_for(kFramePeriod);
+  }
+  const auto counted = diagnostics.wait_for([](const DiagnosticArray& a) {
+    return has_node_status(a, "vca_loss", "frames_received", "24");
+  });
+  ASSERT_TRUE(counted) << "no diagnostic with 24 frames received within 5 s";
+  for (const auto& s : counted->status()) {
+    if (s.name() != "vca_loss") continue;
+    EXPECT_EQ(test::diagnostic_value(s, "transport_datagrams_lost"), "6");
+    EXPECT_EQ(test::diagnostic_value(s, "transport_malformed"), "1");
+    EXPECT_EQ(test::diagnostic_value(s, "transport_out_of_order"), "0");
+    EXPECT_EQ(test::diagnostic_value(s, "counter_jumps"), "3") << "one per message";
+    EXPECT_EQ(test::diagnostic_value(s, "frames_lost"), "6");
+    EXPECT_EQ(test::diagnostic_value(s, "checksum_errors"), "0");
+  }
+  EXPECT_TRUE(node->trigger(core::Transition::Deactivate).succeeded());
 }
 
 TEST(VehicleCanAdapterNode, LogReplayGivesTheSameSamplesAndTheFilteredAcceleration) {

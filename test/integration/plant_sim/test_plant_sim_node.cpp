@@ -681,7 +681,16 @@ TEST(PlantSimNode, DrivesTheUnchangedVehicleCanAdapterOnSimTime) {
   ASSERT_TRUE(adapter_status) << "the adapter did not count 100 speed frames";
   EXPECT_EQ(test::diagnostic_value(*adapter_status, "checksum_errors"), "0");
   EXPECT_EQ(test::diagnostic_value(*adapter_status, "counter_errors"), "0");
-  EXPECT_EQ(test::diagnostic_value(*adapter_status, "counter_jumps"), "0");
+  // A counter jump says frames were lost before the adapter. On loopback that is only the
+  // socket's buffer overflowing while the adapter's thread was held off the CPU (seen under
+  // ASan at load 5): the cannelloni sequence then shows the lost datagrams (one frame each).
+  // Any frame the counters call lost must be a datagram the transport saw lost, else the sim's
+  // counters are wrong.
+  const auto count = [&](const char* key) { return std::stoull(test::diagnostic_value(*adapter_status, key)); };
+  EXPECT_LE(count("frames_lost"), count("transport_datagrams_lost"))
+      << "counter jumps (" << count("counter_jumps") << ") not explained by lost datagrams";
+  EXPECT_EQ(test::diagnostic_value(*adapter_status, "transport_malformed"), "0");
+  EXPECT_EQ(test::diagnostic_value(*adapter_status, "transport_out_of_order"), "0");
   EXPECT_EQ(test::diagnostic_value(*adapter_status, "frames_ignored"), "0");
   ASSERT_TRUE(sim->trigger(core::Transition::Deactivate).succeeded());
   ASSERT_TRUE(adapter->trigger(core::Transition::Deactivate).succeeded());

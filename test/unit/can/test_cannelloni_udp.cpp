@@ -4,6 +4,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -147,6 +149,40 @@ TEST(UdpTransport, CountsSequenceGaps) {
   EXPECT_EQ(s.sequence_gaps, 2U);  // 0 → 4 and 5 → 9 (254 → 255 → 0 wraps cleanly)
   EXPECT_EQ(s.lost, 6U);           // 1, 2, 3 and 6, 7, 8
   EXPECT_EQ(s.out_of_order, 1U);   // the repeated 5
+}
+
+TEST(UdpTransport, AppliesTheReceiveBufferAndCountsWhatAFullOneDropped) {
+  int rmem_max = 0;
+  std::ifstream("/proc/sys/net/core/rmem_max") >> rmem_max;
+  ASSERT_GT(rmem_max, 0) << "cannot read /proc/sys/net/core/rmem_max";
+  UdpTransportOptions big;
+  big.receive_buffer_bytes = 1 << 20;
+  // Linux caps the request at rmem_max and reports twice what it keeps (its bookkeeping).
+  EXPECT_EQ(UdpTransport(big).receive_buffer_bytes(), 2 * std::min(1 << 20, rmem_max));
+
+  UdpTransportOptions negative;
+  negative.receive_buffer_bytes = -1;
+  EXPECT_THROW(UdpTransport{negative}, TransportError);
+
+  // A small buffer that nobody reads while 100 datagrams arrive: the kernel drops the ones that
+  // do not fit, and the next datagram's sequence number shows how many (fewer than 128: the
+  // 8-bit sequence cannot tell a longer gap from a reordered datagram).
+  constexpr int kSent = 100;
+  UdpTransportOptions tiny;
+  tiny.receive_buffer_bytes = 4096;
+  UdpTransport receiver(tiny);
+  RawSender raw;
+  const CanFrame f = CanFrame::make(0x42, std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8});
+  for (int seq = 0; seq < kSent; ++seq) {
+    raw.send(receiver.local_port(), encode_cannelloni(std::span<const CanFrame>(&f, 1), static_cast<std::uint8_t>(seq)));
+  }
+  int kept = 0;
+  while (receiver.receive(milliseconds(0)).ok()) ++kept;
+  ASSERT_GT(kept, 0);
+  ASSERT_LT(kept, kSent) << "a 4 KiB buffer held every datagram: nothing to test";
+  raw.send(receiver.local_port(), encode_cannelloni(std::span<const CanFrame>(&f, 1), kSent));
+  ASSERT_TRUE(receiver.receive(kReceiveTimeout).ok());
+  EXPECT_EQ(receiver.stats().lost, static_cast<std::uint64_t>(kSent - kept));
 }
 
 TEST(UdpTransport, TimesOutWithoutTraffic) {

@@ -16,6 +16,10 @@ struct UdpTransportOptions {
   std::uint16_t bind_port = 0;          ///< 0 = ephemeral (see UdpTransport::local_port)
   std::string remote_host;              ///< where send() goes; empty = send() throws
   std::uint16_t remote_port = 0;
+  /// SO_RCVBUF to ask for [bytes]: datagrams that arrive while the socket's buffer is full are
+  /// dropped by the kernel (TransportStats::lost counts them from the sequence gap). 0 = the
+  /// kernel's default; the kernel caps a request at net.core.rmem_max (see receive_buffer_bytes()).
+  int receive_buffer_bytes = 0;
 };
 
 /// One bound UDP socket. Each send() is one datagram with one frame; receive() unpacks
@@ -37,6 +41,9 @@ class UdpTransport final : public CanTransport {
 
   /// The bound port (the ephemeral one when bind_port was 0).
   std::uint16_t local_port() const { return local_port_; }
+  /// The socket's receive buffer as the kernel granted it (SO_RCVBUF as read back: Linux reports
+  /// twice the usable payload, for its bookkeeping).
+  int receive_buffer_bytes() const;
 
  private:
   void account_sequence(std::uint8_t sequence);

@@ -31,6 +31,7 @@ struct TransportConfig {
   std::string interface = "can0";         ///< SocketCAN interface
   std::string udp_bind_host = "127.0.0.1";  ///< IPv4 address the cannelloni datagrams arrive on
   std::uint16_t udp_port = 20000;         ///< cannelloni's default port
+  int udp_receive_buffer_bytes = 1 << 20;  ///< SO_RCVBUF request (0 = kernel default)
   std::string log_file;                   ///< candump -L file for kind = kLog
   std::string log_interface;              ///< replay only this interface's records (empty = all)
 };

@@ -33,7 +33,8 @@ class VehicleCanAdapterNode : public core::Node {
  private:
   void declare_parameters();
   void read_loop();
-  void on_frame(const can::CanFrame& frame);
+  /// @p transport: the transport's counters as the reader thread saw them after this frame.
+  void on_frame(const can::CanFrame& frame, const can::TransportStats& transport);
   void on_watchdog();
   void report_health();
   void stop_io();
@@ -55,6 +56,9 @@ class VehicleCanAdapterNode : public core::Node {
   std::shared_ptr<core::Timer> watchdog_;
   std::shared_ptr<core::Timer> health_timer_;
   std::optional<TrackerHealth::Level> reported_level_;
+  /// Executor thread only: the transport's counters as of the last frame handled (the reader
+  /// thread owns the transport, so they come with each frame rather than being read across).
+  can::TransportStats transport_stats_;
 #if DDC_LATENCY_TRACE
   std::int64_t trace_received_ns_ = 0;  ///< when the reader thread got the frame on_frame() handles
 #endif
