@@ -12,3 +12,9 @@ if(DDC_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # the ordinary builds keep the warning as an error.
   target_compile_options(ddc_warnings INTERFACE -Wno-maybe-uninitialized)
 endif()
+if(DDC_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # asio's completion handlers (websocketpp, in foxglove_bridge) call std::atomic_thread_fence,
+  # which TSan does not model, and GCC 12 warns at every such call (-Wtsan). A report it causes
+  # would show up in the run; the warning itself says nothing about our code.
+  target_compile_options(ddc_warnings INTERFACE -Wno-tsan)
+endif()
