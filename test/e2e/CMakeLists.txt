@@ -22,11 +22,17 @@ target_compile_definitions(test_bringup PRIVATE
   DDC_LAUNCH_BINARY="$<TARGET_FILE:ddc_launch>"
   DDC_STACK_EXPERIMENT_BINARY="$<TARGET_FILE:ddc_stack_experiment>"
   DDCCTL_BINARY="$<TARGET_FILE:ddcctl>"
-  DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml")
+  DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml"
+  $<$<BOOL:${DDC_SANITIZE}>:DDC_SANITIZED=1>)
 target_link_libraries(test_bringup PRIVATE stack_experiment_client yaml-cpp GTest::gtest_main ddc_warnings)
 add_dependencies(test_bringup ddc_launch ddc_stack_experiment ddcctl lifecycle_manager plant_sim
   vehicle_can_adapter muscle_actuator_adapter dataset_recorder trainer controller foxglove_bridge)
-gtest_discover_tests(test_bringup TEST_PREFIX "e2e." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 400)
+if(DDC_SANITIZE)
+  set(DDC_BRINGUP_TIMEOUT 1200)  # the protocol at real-time factor 1 (test_bringup.cpp)
+else()
+  set(DDC_BRINGUP_TIMEOUT 400)
+endif()
+gtest_discover_tests(test_bringup TEST_PREFIX "e2e." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${DDC_BRINGUP_TIMEOUT})
 
 # Fault injection over the launched stack (issue 15 item 2, docs/faults.md). One ctest entry per
 # fixture: the faults of a fixture share one launched stack (one process). Domains 217–219.

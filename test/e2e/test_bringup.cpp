@@ -43,6 +43,16 @@ using test::Scratch;
 constexpr int kProtocolDomain = 21;
 constexpr int kRespawnDomain = 22;
 constexpr double kRealTimeFactor = 10.0;
+#ifndef DDC_SANITIZED
+#define DDC_SANITIZED 0  // set by test/e2e/CMakeLists.txt in a DDC_SANITIZE build
+#endif
+// A sanitizer build runs our code far slower (the best DDC's step: 0.4 ms, about 100 ms under
+// ASan at -O1). At factor 10 a 0.2 s control tick has 20 ms of wall time, so the stack itself
+// reports the run spoiled ("stack problem: 29 of 100 control ticks"); the protocol runs at
+// factor 1 there, with its wall-time bounds (training included) raised to match.
+constexpr double kProtocolRealTimeFactor = DDC_SANITIZED ? 1.0 : kRealTimeFactor;
+constexpr int kProtocolWaitS = DDC_SANITIZED ? 300 : 60;
+constexpr auto kProtocolRunBound = DDC_SANITIZED ? 1000s : 300s;
 constexpr double kContactDeg = 12.0;   // plant.yaml pedal.contact_deg: an ankle below it is off the pedal
 constexpr auto kBringUp = 60s;         // bounds only: a loaded 2-core machine starts slowly
 
@@ -91,13 +101,13 @@ std::optional<double> t_conv_of(const fs::path& frames, double band) {
 
 TEST(Bringup, SimLaunchRunsTheProtocolAndShowsEveryTopic) {
   Scratch scratch("ddc_bringup_protocol");
-  LaunchedStack stack(kProtocolDomain, fs::path(scratch.str()), kRealTimeFactor);
+  LaunchedStack stack(kProtocolDomain, fs::path(scratch.str()), kProtocolRealTimeFactor);
   const fs::path out = fs::path(scratch.str()) / "out";
   const test::Finished experiment =
       test::run(DDC_STACK_EXPERIMENT_BINARY,
                 {"--out", out.string(), "--exploration-s", "60", "--run-s", std::to_string(kRunS), "--targets",
-                 std::to_string(kTargetKmh), "--controllers", "pid1,ddc_best", "--no-plots", "--timeout", "60"},
-                300s);
+                 std::to_string(kTargetKmh), "--controllers", "pid1,ddc_best", "--no-plots", "--timeout", std::to_string(kProtocolWaitS)},
+                kProtocolRunBound);
   ASSERT_EQ(experiment.exit_code, 0) << experiment.output << "\nlauncher:\n" << stack.output();
   std::cout << experiment.output;
 
