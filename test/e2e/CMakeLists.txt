@@ -88,3 +88,10 @@ add_test(NAME e2e.SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapte
 set_tests_properties(e2e.SecureBringup.WithoutSecurityTheSameIntruderReachesTheMuscleAdapter
   e2e.SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter PROPERTIES TIMEOUT 400)
 set_tests_properties(e2e.SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter PROPERTIES LABELS secure_stack)
+if(DDC_SANITIZE MATCHES "address")
+  # Fast DDS 2.9.1's PKI-DH leaks a remote's certificate per repeated handshake (the file says
+  # where); the suppression applies to these tests' processes only.
+  set_tests_properties(e2e.SecureBringup.WithoutSecurityTheSameIntruderReachesTheMuscleAdapter
+    e2e.SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter PROPERTIES
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${DDC_SOURCE_DIR}/cmake/sanitizers/lsan_fastdds_security.supp")
+endif()
