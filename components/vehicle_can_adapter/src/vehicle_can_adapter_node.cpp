@@ -19,6 +19,9 @@ using core::ParameterSpec;
 /// How long the reader blocks in one receive(): bounds how long deactivate waits for it.
 constexpr auto kReceivePoll = 20ms;
 constexpr auto kHealthPeriod = 1s;
+/// Frames queued for a busy executor before the oldest are dropped (counted in the
+/// diagnostics' frames_dropped_backlog): about 27 s of the COMS bus's 150 frames/s.
+constexpr std::size_t kMaxQueuedFrames = 4096;
 
 std::chrono::nanoseconds from_seconds(double s) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
@@ -195,6 +198,25 @@ VehicleCanAdapterNode::CallbackReturn VehicleCanAdapterNode::on_activate(State) 
   transport_stats_ = {};  // a new transport counts from zero
   running_ = true;
   stop_reader_ = false;
+  {
+    std::lock_guard lock(inbox_mutex_);
+    inbox_.clear();
+  }
+  dispatcher_ = std::make_shared<core::detail::SampleDispatcher<ReceivedFrame>>(
+      [this](ReceivedFrame& next) {
+        std::lock_guard lock(inbox_mutex_);
+        if (inbox_.empty()) return false;
+        next = std::move(inbox_.front());
+        inbox_.pop_front();
+        return true;
+      },
+      [this](const ReceivedFrame& r) {
+#if DDC_LATENCY_TRACE
+        trace_received_ns_ = r.received_ns;
+#endif
+        on_frame(r.frame, r.transport);
+      },
+      &executor(), core::Dispatch::InlineWhenIdle, kMaxQueuedFrames);
   reader_ = std::thread([this] { read_loop(); });
   watchdog_ = create_timer(watchdog_period_, [this] { on_watchdog(); });
   health_timer_ = create_timer(kHealthPeriod, [this] { report_health(); });
@@ -231,6 +253,7 @@ void VehicleCanAdapterNode::stop_io() {
   health_timer_.reset();
   stop_reader_ = true;
   if (reader_.joinable()) reader_.join();
+  dispatcher_.reset();  // a run still queued on the executor finds it gone
   if (transport_) transport_->close();
   transport_.reset();
 }
@@ -245,17 +268,17 @@ void VehicleCanAdapterNode::read_loop() {
     while (!stop_reader_.load()) {
       can::ReceiveResult r = transport_->receive(kReceivePoll);
       if (r.ok()) {
-        // Decoding runs serialised with the node's other callbacks; inline when the executor is
-        // idle (no thread hop), else queued. Neither blocks this thread.
+        // Decoding runs serialised with the node's other callbacks, in arrival order; inline
+        // when the executor is idle (no thread hop), else queued. Neither blocks this thread.
+        ReceivedFrame received{r.frame, transport_->stats(), 0};
 #if DDC_LATENCY_TRACE
-        auto task = [this, frame = r.frame, stats = transport_->stats(), received_ns = core::trace::now_ns()] {
-          trace_received_ns_ = received_ns;
-          on_frame(frame, stats);
-        };
-#else
-        auto task = [this, frame = r.frame, stats = transport_->stats()] { on_frame(frame, stats); };
+        received.received_ns = core::trace::now_ns();
 #endif
-        if (!executor().try_run_inline(task)) executor().post(std::move(task));
+        {
+          std::lock_guard lock(inbox_mutex_);
+          inbox_.push_back(std::move(received));
+        }
+        dispatcher_->on_data();
       } else if (r.status == can::ReceiveStatus::kEndOfStream) {
         log().info("end of log " + transport_config_.log_file + "; the state goes stale");
         return;
@@ -336,6 +359,7 @@ void VehicleCanAdapterNode::report_health() {
                   {"transport_datagrams_lost", std::to_string(transport_stats_.lost)},
                   {"transport_malformed", std::to_string(transport_stats_.malformed)},
                   {"transport_out_of_order", std::to_string(transport_stats_.out_of_order)},
+                  {"frames_dropped_backlog", std::to_string(dispatcher_ ? dispatcher_->dropped() : 0)},
                   {"valid", tracker_->stale() ? "false" : "true"}});
 }
 

@@ -7,11 +7,15 @@
 /// speed frame and, while the speed is stale, one with valid = false per watchdog period.
 
 #include <atomic>
+#include <cstdint>
+#include <deque>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <thread>
 
 #include "ddc/can/transport.hpp"
+#include "ddc/core/runtime/dispatch.hpp"
 #include "ddc/core/runtime/node.hpp"
 #include "ddc/vehicle_can_adapter/receive_transport.hpp"
 #include "ddc/vehicle_can_adapter/vehicle_state_tracker.hpp"
@@ -31,6 +35,12 @@ class VehicleCanAdapterNode : public core::Node {
   CallbackReturn on_error(State previous) override;
 
  private:
+  /// A frame as the reader thread hands it to the node.
+  struct ReceivedFrame {
+    can::CanFrame frame;
+    can::TransportStats transport;  ///< the transport's counters right after this frame
+    std::int64_t received_ns = 0;   ///< steady clock, for the latency trace
+  };
   void declare_parameters();
   void read_loop();
   /// @p transport: the transport's counters as the reader thread saw them after this frame.
@@ -50,6 +60,14 @@ class VehicleCanAdapterNode : public core::Node {
 
   // Set in activate, released in deactivate.
   std::unique_ptr<can::CanTransport> transport_;
+  /// Frames from the reader thread to on_frame(), in arrival order: inline on the reader thread
+  /// when the node is idle, else through the executor (Dispatch::InlineWhenIdle, which runs
+  /// frames still queued first). A frame queued while the executor was busy, then the next one
+  /// run inline before it, was a reordering seen under TSan: the older frame's counter then
+  /// looked like a jump of almost the counter's whole range.
+  std::shared_ptr<core::detail::SampleDispatcher<ReceivedFrame>> dispatcher_;
+  std::mutex inbox_mutex_;  ///< guards inbox_ (reader thread and dispatcher take)
+  std::deque<ReceivedFrame> inbox_;
   std::thread reader_;
   std::atomic<bool> stop_reader_{false};
   bool running_ = false;  // executor thread only: frames posted after deactivate are ignored
