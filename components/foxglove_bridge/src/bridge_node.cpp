@@ -326,11 +326,11 @@ void FoxgloveBridgeNode::refresh_graph() {
       ++it;
       continue;
     }
-    server_->remove_service(it->second.id);
     {
       std::lock_guard lock(services_mutex_);
       services_by_id_.erase(it->second.id);
     }
+    server_->remove_service(it->second.id);
     it = services_.erase(it);
   }
   for (const auto& [service, kind] : services) {
@@ -341,9 +341,14 @@ void FoxgloveBridgeNode::refresh_graph() {
     s.type = type;
     s.request = message_schema(type + "_Request");
     s.response = message_schema(type + "_Response");
-    ServiceEntry entry{server_->add_service(s), service, kind};
+    ServiceEntry entry{0, service, kind};
     {
+      // Held across the advertisement: add_service() sends it to the clients at once, and a
+      // client that calls right away (its call reaches call_service() on the worker thread)
+      // must find the entry. Registered only afterwards, 3 calls in 20 were refused as "no
+      // longer advertised". Lock order: services_mutex_, then the server's (never the reverse).
       std::lock_guard lock(services_mutex_);
+      entry.id = server_->add_service(s);
       services_by_id_[entry.id] = entry;
     }
     services_[service] = entry;
