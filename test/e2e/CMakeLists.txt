@@ -22,8 +22,11 @@ target_compile_definitions(test_bringup PRIVATE
   DDC_LAUNCH_BINARY="$<TARGET_FILE:ddc_launch>"
   DDC_STACK_EXPERIMENT_BINARY="$<TARGET_FILE:ddc_stack_experiment>"
   DDCCTL_BINARY="$<TARGET_FILE:ddcctl>"
-  DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml"
-  $<$<BOOL:${DDC_SANITIZE}>:DDC_SANITIZED=1>)
+  DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml")
+if(DDC_SANITIZE)
+  # (not a $<BOOL:…> generator expression: the comma of address,undefined would split it)
+  target_compile_definitions(test_bringup PRIVATE DDC_SANITIZED=1)
+endif()
 target_link_libraries(test_bringup PRIVATE stack_experiment_client yaml-cpp GTest::gtest_main ddc_warnings)
 add_dependencies(test_bringup ddc_launch ddc_stack_experiment ddcctl lifecycle_manager plant_sim
   vehicle_can_adapter muscle_actuator_adapter dataset_recorder trainer controller foxglove_bridge)
