@@ -198,16 +198,12 @@ VehicleCanAdapterNode::CallbackReturn VehicleCanAdapterNode::on_activate(State) 
   transport_stats_ = {};  // a new transport counts from zero
   running_ = true;
   stop_reader_ = false;
-  {
-    std::lock_guard lock(inbox_mutex_);
-    inbox_.clear();
-  }
+  received_.reset();
   dispatcher_ = std::make_shared<core::detail::SampleDispatcher<ReceivedFrame>>(
       [this](ReceivedFrame& next) {
-        std::lock_guard lock(inbox_mutex_);
-        if (inbox_.empty()) return false;
-        next = std::move(inbox_.front());
-        inbox_.pop_front();
+        if (!received_) return false;
+        next = std::move(*received_);
+        received_.reset();
         return true;
       },
       [this](const ReceivedFrame& r) {
@@ -274,10 +270,7 @@ void VehicleCanAdapterNode::read_loop() {
 #if DDC_LATENCY_TRACE
         received.received_ns = core::trace::now_ns();
 #endif
-        {
-          std::lock_guard lock(inbox_mutex_);
-          inbox_.push_back(std::move(received));
-        }
+        received_ = std::move(received);
         dispatcher_->on_data();
       } else if (r.status == can::ReceiveStatus::kEndOfStream) {
         log().info("end of log " + transport_config_.log_file + "; the state goes stale");

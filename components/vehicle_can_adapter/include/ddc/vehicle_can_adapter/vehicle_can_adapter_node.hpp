@@ -8,9 +8,7 @@
 
 #include <atomic>
 #include <cstdint>
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <thread>
 
@@ -66,8 +64,9 @@ class VehicleCanAdapterNode : public core::Node {
   /// run inline before it, was a reordering seen under TSan: the older frame's counter then
   /// looked like a jump of almost the counter's whole range.
   std::shared_ptr<core::detail::SampleDispatcher<ReceivedFrame>> dispatcher_;
-  std::mutex inbox_mutex_;  ///< guards inbox_ (reader thread and dispatcher take)
-  std::deque<ReceivedFrame> inbox_;
+  /// The frame the reader thread hands to dispatcher_->on_data(), which takes it on that same
+  /// thread (the dispatcher's take runs on the notifying thread): reader thread only, no lock.
+  std::optional<ReceivedFrame> received_;
   std::thread reader_;
   std::atomic<bool> stop_reader_{false};
   bool running_ = false;  // executor thread only: frames posted after deactivate are ignored
