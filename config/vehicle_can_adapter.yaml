@@ -25,4 +25,6 @@ vehicle_can_adapter:
     max_speed_kmh: 70.0         # km/h; above it a WHEEL_SPEED is implausible (governor 60 km/h): frame dropped
     max_accel_mps2: 10.0        # m/s²; a faster change since the last accepted speed (+ slack) is implausible
     speed_slack_kmh: 1.0        # km/h; quantization, noise and arrival jitter in that check
+    speed_frame_period_s: -1.0  # s; each speed frame since the last accepted one allows this much time in
+                                # that check, however bunched the arrivals; -1 = the DBC's GenMsgCycleTime (20 ms)
     watchdog_period_s: 0.02     # s; one frame period: stale is seen within timeout + 20 ms

@@ -123,6 +123,12 @@ void VehicleCanAdapterNode::declare_parameters() {
   declare<double>(ParameterSpec("speed_slack_kmh", "slack of the speed-jump check (quantization, noise, jitter) [km/h]")
                       .range(0.0, 100.0),
                   1.0);
+  declare<double>(ParameterSpec("speed_frame_period_s",
+                                "the speed message's send period: each speed frame since the last accepted one "
+                                "allows max_accel_mps2 times this of change, however bunched the arrivals [s]; "
+                                "-1 = the DBC's GenMsgCycleTime; 0 = arrival times only")
+                      .range(-1.0, 10.0),
+                  -1.0);
   declare<double>(ParameterSpec("watchdog_period_s", "staleness check period and invalid-state publish period [s]")
                       .range(0.001, 1.0),
                   0.02);
@@ -164,6 +170,9 @@ VehicleCanAdapterNode::CallbackReturn VehicleCanAdapterNode::on_configure(State)
     o.max_speed_kmh = get<double>("max_speed_kmh");
     o.max_accel_mps2 = get<double>("max_accel_mps2");
     o.speed_slack_kmh = get<double>("speed_slack_kmh");
+    if (const double period = get<double>("speed_frame_period_s"); period >= 0) {
+      o.speed_frame_period = from_seconds(period);  // the sender's period: sim time under sim time, unscaled
+    }
     // The kernel's receive stamps and a log's times are wall time; under sim time only the node
     // clock matches the plant's rate.
     o.use_frame_timestamps = !use_sim_time();
@@ -179,7 +188,12 @@ VehicleCanAdapterNode::CallbackReturn VehicleCanAdapterNode::on_configure(State)
     set_transition_reason(e.what());
     return CallbackReturn::Failure;
   }
-  log().info("configured: " + get<std::string>("transport") + " source, " + get<std::string>("dbc_file"));
+  log().info("configured: " + get<std::string>("transport") + " source, " + get<std::string>("dbc_file") +
+             ", speed-jump check allows " + std::to_string(get<double>("max_accel_mps2")) + " m/s² over " +
+             (tracker_->speed_frame_period() > Nanos::zero()
+                  ? std::to_string(std::chrono::duration<double, std::milli>(tracker_->speed_frame_period()).count()) +
+                        " ms per speed frame or the arrival times, whichever is longer"
+                  : std::string("the arrival times (no speed frame period)")));
   return CallbackReturn::Success;
 }
 

@@ -1,5 +1,6 @@
 #include "ddc/vehicle_can_adapter/vehicle_state_tracker.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -37,6 +38,21 @@ VehicleStateTracker::Tracked VehicleStateTracker::locate(const can::DbcDatabase&
   return Tracked{found->id, found->extended, signal};
 }
 
+Nanos VehicleStateTracker::dbc_cycle_time(const can::DbcDatabase& db, const Tracked& t) {
+  for (const can::Message& m : db.messages) {
+    if (m.id != t.id || m.extended != t.extended) continue;
+    const auto v = db.attribute(m.attributes, "GenMsgCycleTime");
+    if (!v) return Nanos::zero();
+    double ms = 0;
+    if (const auto* i = std::get_if<std::int64_t>(&*v)) ms = static_cast<double>(*i);
+    if (const auto* d = std::get_if<double>(&*v)) ms = *d;
+    // A period of a minute or more is no cyclic message; neither is 0 (the usual default).
+    if (!(ms > 0) || !(ms < 60000)) return Nanos::zero();
+    return Nanos(std::llround(ms * 1e6));
+  }
+  return Nanos::zero();
+}
+
 VehicleStateTracker::VehicleStateTracker(can::DbcCodec codec, TrackerOptions options)
     : codec_(std::move(codec)), options_(std::move(options)) {
   if (options_.stale_timeout <= Nanos::zero()) {
@@ -55,6 +71,8 @@ VehicleStateTracker::VehicleStateTracker(can::DbcCodec codec, TrackerOptions opt
     throw TrackerConfigError("accelerator pedal scale must be finite");
   }
   speed_ = locate(codec_.database(), options_.speed_signal, "speed_signal");
+  speed_frame_period_ = options_.speed_frame_period >= Nanos::zero() ? options_.speed_frame_period
+                                                                     : dbc_cycle_time(codec_.database(), speed_);
   pedal_ = locate(codec_.database(), options_.accel_pedal_signal, "accel_pedal_signal");
   torque_ = locate(codec_.database(), options_.motor_torque_signal, "motor_torque_signal");
   start(Nanos::zero());
@@ -70,6 +88,7 @@ void VehicleStateTracker::start(Nanos now) {
   torque_arrival_.reset();
   previous_speed_time_.reset();
   previous_speed_kmh_ = 0;
+  speed_frames_since_accepted_ = 0;
   state_ = {};
   stale_ = false;
 }
@@ -121,6 +140,8 @@ std::optional<VehicleStateSample> VehicleStateTracker::on_frame(const can::CanFr
   if (!carries(speed_, frame)) return std::nullopt;
   const auto speed = decoded_.get(speed_.name);
   if (!speed) return std::nullopt;  // multiplexed out of this frame
+  // This frame, and the ones its counter says were lost (dropped ones show there too).
+  speed_frames_since_accepted_ += 1 + static_cast<std::uint64_t>(std::max(0, decoded_.counter_gap));
   if (!plausible(*speed, now)) {
     // Not a reading of this car: it neither updates nor refreshes the state (persisting, the
     // speed goes stale and invalid; the pedal and torque of the frame were already taken).
@@ -130,6 +151,7 @@ std::optional<VehicleStateSample> VehicleStateTracker::on_frame(const can::CanFr
   }
 
   ++counters_.speed_frames;
+  speed_frames_since_accepted_ = 0;
   if (stale_) {
     // Resuming after a gap: a derivative across the gap is no acceleration estimate.
     previous_speed_time_.reset();
@@ -148,7 +170,8 @@ bool VehicleStateTracker::plausible(double speed_kmh, Nanos now) const {
   if (!std::isfinite(speed_kmh)) return false;
   if (options_.max_speed_kmh > 0 && speed_kmh > options_.max_speed_kmh) return false;
   if (options_.max_accel_mps2 > 0 && speed_arrival_) {
-    const double dt_s = std::max(0.0, seconds(now - *speed_arrival_));
+    const double by_frames_s = seconds(speed_frame_period_) * static_cast<double>(speed_frames_since_accepted_);
+    const double dt_s = std::max({0.0, seconds(now - *speed_arrival_), by_frames_s});
     const double allowed_kmh = options_.max_accel_mps2 * dt_s * kKmhPerMps + options_.speed_slack_kmh;
     if (std::abs(speed_kmh - state_.speed_kmh) > allowed_kmh) return false;
   }

@@ -293,6 +293,69 @@ TEST(VehicleStateTracker, DropsAJumpNoCarCanMakeInOneFrame) {
   EXPECT_TRUE(tracker.on_frame(ecu.speed(40.0, frame_time(9) + 1s), frame_time(9) + 1s));
 }
 
+TEST(VehicleStateTracker, TheJumpCheckAllowsOneSendPeriodPerFrameTheCounterSaysWasSent) {
+  // 9 frames lost, and the next arrives 1 ms of node time after the last accepted one (a
+  // backlog read at once, or a sim clock that lagged): a 5 m/s² ramp moved 3.6 km/h over the
+  // 10 frame periods. By arrival time that is a jump (1.04 km/h allowed); by the counter it is
+  // 10 × 20 ms (the DBC's GenMsgCycleTime) at up to 10 m/s², 8.2 km/h.
+  VehicleStateTracker tracker(coms_codec(), options());
+  EXPECT_EQ(tracker.speed_frame_period(), 20ms) << "GenMsgCycleTime of COMS_WHEEL_SPEED";
+  Ecu ecu;
+  tracker.start(0ns);
+  ASSERT_TRUE(tracker.on_frame(ecu.speed(10.0, frame_time(0)), frame_time(0)));
+  for (int k = 1; k <= 9; ++k) ecu.speed(10.0 + k * kRampStepKmh, frame_time(k));  // lost on the way
+  const auto after_loss = tracker.on_frame(ecu.speed(10.0 + 10 * kRampStepKmh, frame_time(10)), 1ms);
+  ASSERT_TRUE(after_loss) << "a real change across lost frames taken for a jump";
+  EXPECT_EQ(tracker.counters().frames_lost, 9u);
+  EXPECT_EQ(tracker.counters().implausible_speeds, 0u);
+  // A spike in the very next frame is still one frame's change: dropped.
+  EXPECT_FALSE(tracker.on_frame(ecu.speed(50.0, frame_time(11)), 2ms));
+  EXPECT_EQ(tracker.counters().implausible_speeds, 1u);
+
+  // With the allowance off (0), only the arrival times count: the same loss is a jump.
+  TrackerOptions by_arrival = options();
+  by_arrival.speed_frame_period = 0ns;
+  VehicleStateTracker strict(coms_codec(), by_arrival);
+  Ecu ecu2;
+  strict.start(0ns);
+  ASSERT_TRUE(strict.on_frame(ecu2.speed(10.0, frame_time(0)), frame_time(0)));
+  for (int k = 1; k <= 9; ++k) ecu2.speed(10.0 + k * kRampStepKmh, frame_time(k));
+  EXPECT_FALSE(strict.on_frame(ecu2.speed(10.0 + 10 * kRampStepKmh, frame_time(10)), 1ms));
+}
+
+TEST(VehicleStateTracker, RecoversFromALossTheCounterHidesWhileTheArrivalClockStandsStill) {
+  // 16 frames lost: the 4-bit counter wraps and shows no gap, so the first frame after the loss
+  // (6.1 km/h on) is a jump by every measure and dropped. The node clock stands still (a stalled
+  // sim clock) while frames flow; every frame sent since the last accepted one still adds its
+  // period, so the true speed is taken again 14 frames later without the clock moving (by
+  // arrival time alone it would stay dropped, and the state stale, until the clock moved).
+  VehicleStateTracker tracker(coms_codec(), options());
+  Ecu ecu;
+  tracker.start(0ns);
+  const auto truth = [](int k) { return 10.0 + k * kRampStepKmh; };
+  ASSERT_TRUE(tracker.on_frame(ecu.speed(truth(0), frame_time(0)), 5ms));
+  for (int k = 1; k <= 16; ++k) ecu.speed(truth(k), frame_time(k));  // lost
+  int accepted_at = -1;
+  for (int k = 17; k < 40 && accepted_at < 0; ++k) {
+    if (tracker.on_frame(ecu.speed(truth(k), frame_time(k)), 5ms)) accepted_at = k;
+  }
+  // (k − 16) · 0.72 + 1 ≥ k · 0.36 km/h first at k = 30.
+  EXPECT_EQ(accepted_at, 30);
+  EXPECT_EQ(tracker.counters().implausible_speeds, 13u);
+  EXPECT_EQ(tracker.counters().frames_lost, 0u) << "the wrapped counter hid the loss";
+}
+
+TEST(VehicleStateTracker, HasNoPerFramePeriodWhenTheDbcGivesNone) {
+  can::DbcDatabase db = can::load_dbc(config("coms.dbc"));
+  for (can::Message& m : db.messages) m.attributes.erase("GenMsgCycleTime");  // the default is 0
+  VehicleStateTracker tracker(can::DbcCodec(std::move(db), can::load_check_config(config("coms_checks.yaml"))),
+                              options());
+  EXPECT_EQ(tracker.speed_frame_period(), 0ns);
+  TrackerOptions given = options();
+  given.speed_frame_period = 10ms;
+  EXPECT_EQ(VehicleStateTracker(coms_codec(), given).speed_frame_period(), 10ms) << "an explicit period wins";
+}
+
 TEST(VehicleStateTracker, PlausibilityChecksCanBeTurnedOff) {
   TrackerOptions o = options();
   o.max_speed_kmh = 0;

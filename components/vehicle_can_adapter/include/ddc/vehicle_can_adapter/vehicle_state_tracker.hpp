@@ -46,6 +46,13 @@ struct TrackerOptions {
   double max_accel_mps2 = 10.0;
   /// Slack of the jump check for quantization, sensor noise and arrival jitter [km/h].
   double speed_slack_kmh = 1.0;
+  /// The sender's period of the speed message. Each speed frame since the last accepted one
+  /// (those the rolling counter says were lost included) allows max_accel_mps2 · period of
+  /// change, whatever the arrival times say: a backlog drained at once, or a sim clock that
+  /// stalls while frames flow, bunches arrival times, and a car's real change across the frames
+  /// would look like a jump. The allowance is the larger of the two. < 0 = the DBC's
+  /// GenMsgCycleTime of the speed message (0 when it has none); 0 = arrival times only.
+  Nanos speed_frame_period{-1};
 };
 
 /// What vehicle/state carries (DESIGN §4).
@@ -107,6 +114,9 @@ class VehicleStateTracker {
   bool stale() const { return stale_; }
   const FrameCounters& counters() const { return counters_; }
   const TrackerOptions& options() const { return options_; }
+  /// The period the jump check allows per speed frame (TrackerOptions::speed_frame_period, or the
+  /// DBC's GenMsgCycleTime); 0 = none.
+  Nanos speed_frame_period() const { return speed_frame_period_; }
   /// The newest state (valid = !stale()), age measured at @p now.
   VehicleStateSample sample(Nanos now) const;
 
@@ -121,6 +131,7 @@ class VehicleStateTracker {
     std::string name;
   };
   static Tracked locate(const can::DbcDatabase& db, const std::string& signal, const char* option);
+  static Nanos dbc_cycle_time(const can::DbcDatabase& db, const Tracked& t);
   static bool carries(const Tracked& t, const can::CanFrame& f) { return t.id == f.id && t.extended == f.extended; }
   void update_acceleration(double speed_kmh, Nanos sample_time);
   /// True when @p speed_kmh, arriving at @p now, is a speed this car can have (the options' checks).
@@ -135,6 +146,9 @@ class VehicleStateTracker {
   std::uint64_t dropped_at_last_assess_ = 0;
   Nanos started_{0};
   std::optional<Nanos> speed_arrival_, pedal_arrival_, torque_arrival_;
+  Nanos speed_frame_period_{0};
+  /// Speed frames sent since the last accepted one, by the rolling counter (this one included).
+  std::uint64_t speed_frames_since_accepted_ = 0;
   std::optional<Nanos> previous_speed_time_;  // derivative base: frame or arrival time
   double previous_speed_kmh_ = 0;
   VehicleStateSample state_;
