@@ -88,8 +88,14 @@ add_test(NAME e2e.SecureBringup.WithoutSecurityTheSameIntruderReachesTheMuscleAd
   COMMAND test_secure_bringup --gtest_filter=SecureBringup.WithoutSecurityTheSameIntruderReachesTheMuscleAdapter)
 add_test(NAME e2e.SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter
   COMMAND test_secure_bringup --gtest_filter=SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter)
+if(DDC_SANITIZE)
+  target_compile_definitions(test_secure_bringup PRIVATE DDC_SANITIZED=1)  # real-time factor 1
+  set(DDC_SECURE_TIMEOUT 1200)
+else()
+  set(DDC_SECURE_TIMEOUT 400)
+endif()
 set_tests_properties(e2e.SecureBringup.WithoutSecurityTheSameIntruderReachesTheMuscleAdapter
-  e2e.SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter PROPERTIES TIMEOUT 400)
+  e2e.SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter PROPERTIES TIMEOUT ${DDC_SECURE_TIMEOUT})
 set_tests_properties(e2e.SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter PROPERTIES LABELS secure_stack)
 if(DDC_SANITIZE MATCHES "address")
   # Fast DDS 2.9.1's PKI-DH leaks a remote's certificate per repeated handshake (the file says

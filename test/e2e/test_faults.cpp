@@ -371,7 +371,9 @@ TEST_F(SignalFaults, SpeedJumpsNoCarCanMake) {
   const double injected = r.now();
   r.set("plant_sim", {{"fault.speed_spike_kmh", 40.0}});
   ASSERT_NO_THROW(r.client.wait_sim_time(injected + 20.0, kReact));
-  EXPECT_GT(r.diag_number("vehicle_can_adapter", "implausible_speeds"), before + 100);
+  EXPECT_GT(r.diag_number("vehicle_can_adapter", "implausible_speeds"), before + 100)
+      << "adapter: " << r.client.diagnostics_text("vehicle_can_adapter")
+      << "\nplant: " << r.client.diagnostics_text("plant_sim");
   EXPECT_LT(r.watch.max_valid_speed(), kTargetKmh * 1.5 + 5.0) << "a spike reached vehicle/state";
   EXPECT_EQ(r.diag("controller", "armed"), "true") << "released for a glitch that was filtered: "
                                                    << r.diag("controller", "message");
@@ -489,8 +491,14 @@ TEST_F(SignalFaults, JointCommandFloodFromASecondPublisher) {
   ASSERT_TRUE(eventually([&] { return rogue.matched_subscriptions() > 0; }, kReact));
   const double start = r.now();
   std::uint64_t sent = 0;
-  const auto until = std::chrono::steady_clock::now() + 3s;  // 30 s of sim time
-  while (std::chrono::steady_clock::now() < until) {
+  // 3 s of wall time (30 s of sim time when the stack keeps its factor), and at least 10 s of
+  // sim time when a loaded machine slows the simulation (bounded by kReact).
+  const auto wall_start = std::chrono::steady_clock::now();
+  const auto flooding = [&] {
+    const auto elapsed = std::chrono::steady_clock::now() - wall_start;
+    return elapsed < 3s || (r.now() < start + 10.0 && elapsed < kReact);
+  };
+  while (flooding()) {
     ddc_msgs::msg::JointCommand c;
     c.stamp(core::to_time_msg(std::llround(r.now() * 1e9)));
     c.names({"ankle_pitch"});

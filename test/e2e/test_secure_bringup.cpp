@@ -44,13 +44,20 @@ using test::Scratch;
 // Domains 30–31 are this file's (can_port 7000 + domain).
 constexpr int kSecureDomain = 30;
 constexpr int kPlainDomain = 31;
-constexpr double kRealTimeFactor = 5.0;  // below sim.launch.yaml's 10: encrypted topics on a loaded 2-core machine
+#ifndef DDC_SANITIZED
+#define DDC_SANITIZED 0  // set by test/e2e/CMakeLists.txt in a DDC_SANITIZE build
+#endif
+// Below sim.launch.yaml's 10: encrypted topics on a loaded 2-core machine. Under a sanitizer
+// (Fast DDS's crypto and our code several times slower) at 5 the commands reach the muscle
+// adapter late enough ("joint command older than the timeout") that PID1 never settled in the
+// TSan run; there the stack runs at 1, as test_bringup's protocol does.
+constexpr double kRealTimeFactor = DDC_SANITIZED ? 1.0 : 5.0;
 constexpr double kContactDeg = 12.0;  // plant.yaml pedal.contact_deg: an ankle below it is off the pedal
 constexpr double kRogueDeg = 40.0;    // what the intruders command: well onto the pedal
 constexpr double kTargetKmh = 5.0;
 constexpr auto kBringUp = 60s;        // bounds only: a loaded 2-core machine starts slowly
-constexpr auto kLoopBound = 180s;     // PID1 settles in ~5 sim s; the bound is for a machine at load 40
-constexpr auto kRogueWall = 8s;       // each intruder publishes this long (80 s of sim time)
+constexpr auto kLoopBound = DDC_SANITIZED ? 600s : 180s;  // PID1 settles in ~5 sim s; bound: load 40
+constexpr auto kRogueWall = 8s;       // each intruder publishes this long (40 s of sim time at 5)
 
 const std::vector<std::string>& kNodes = e2e::kStackNodes;
 using e2e::LaunchedStack;

@@ -316,6 +316,18 @@ std::string StackClient::diagnostic_value(const std::string& node, const std::st
   return v == n->second.end() ? "" : v->second;
 }
 
+std::string StackClient::diagnostics_text(const std::string& node) const {
+  std::lock_guard lock(topics_->mutex);
+  const auto n = topics_->diagnostics.find(node);
+  if (n == topics_->diagnostics.end()) return "";
+  std::string out;
+  for (const auto& [key, value] : n->second) {
+    if (!out.empty()) out += ", ";
+    out += key + "=" + value;
+  }
+  return out;
+}
+
 std::vector<std::string> StackClient::faults(const std::string& node) const {
   std::lock_guard lock(topics_->mutex);
   const auto it = topics_->faults.find(node);

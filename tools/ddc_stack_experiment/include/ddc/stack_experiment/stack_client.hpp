@@ -98,6 +98,9 @@ class StackClient {
   /// The value of @p key in @p node's newest diagnostic status ("" before any; "message" is the
   /// status message).
   std::string diagnostic_value(const std::string& node, const std::string& key) const;
+  /// Every key of @p node's newest diagnostic status, as "key=value, …" ("" before any): for
+  /// failure messages.
+  std::string diagnostics_text(const std::string& node) const;
   /// Every distinct "fault" value other than "none" that @p node's diagnostics reported since
   /// the last clear_faults(), in order (a controller's latched faults show here even when they
   /// have cleared by the time anyone looks).
