@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -119,11 +120,11 @@ TEST(RawPubSub, RawPublisherBytesReachATypedSubscription) {
   const std::string topic = core::dds_topic_name("vehicle/state");
   std::mutex mutex;
   std::vector<VehicleState> received;
-  core::Subscription<VehicleState> subscription(typed_context, topic, core::qos::kCommand,
-                                                [&](const VehicleState& m) {
-                                                  std::lock_guard lock(mutex);
-                                                  received.push_back(m);
-                                                });
+  auto subscription = std::make_unique<core::Subscription<VehicleState>>(typed_context, topic, core::qos::kCommand,
+                                                                        [&](const VehicleState& m) {
+                                                                          std::lock_guard lock(mutex);
+                                                                          received.push_back(m);
+                                                                        });
   // By IDL name, as MCAP schemas name the type.
   core::RawPublisher publisher(raw_context, topic, "ddc_msgs::msg::VehicleState", core::qos::kCommand);
   ASSERT_TRUE(eventually([&] { return publisher.matched_subscriptions() == 1; }));
@@ -137,11 +138,17 @@ TEST(RawPubSub, RawPublisherBytesReachATypedSubscription) {
     return received.size() >= 10;
   }));
   std::this_thread::sleep_for(200ms);
-  std::lock_guard lock(mutex);
-  ASSERT_EQ(received.size(), 10u);
-  for (std::uint32_t i = 0; i < 10; ++i) {
-    EXPECT_EQ(received[i], state(50.0 + i, 7 * i)) << "sample " << i;
+  {
+    std::lock_guard lock(mutex);
+    ASSERT_EQ(received.size(), 10u);
+    for (std::uint32_t i = 0; i < 10; ++i) {
+      EXPECT_EQ(received[i], state(50.0 + i, 7 * i)) << "sample " << i;
+    }
   }
+  // The reader goes first. Destroyed the other way round, Fast DDS 2.9.1 once ran the reader's
+  // initial ACKNACK into the same-process writer while it was being destroyed ("pure virtual
+  // method called" under TSan: WriterProxy::perform_initial_ack_nack → process_acknack).
+  subscription.reset();
 }
 
 TEST(RawPubSub, RawAndTypedEndpointsOfOneTypeAreRefusedInOneContext) {
