@@ -41,6 +41,10 @@ launch:
     default: "8765"
     description: "TCP port of foxglove_bridge's WebSocket server (ws://localhost:8765 in Foxglove); 0 = an ephemeral one, logged"
 - arg:
+    name: startup_timeout_s
+    default: "30.0"
+    description: "lifecycle_manager's bound on each call to a node (its transition_timeout_s): a node whose services have not appeared by then fails the startup; raise it where discovery is slow (DDS-Security handshakes on a loaded or sanitized build)"
+- arg:
     name: discovery_server
     default: "false"
     description: "true: a Fast DDS discovery server (127.0.0.1:11811) instead of multicast discovery"
@@ -173,3 +177,5 @@ launch:
       value: "true"
     - name: bond_timeout_s
       value: "1.0"
+    - name: transition_timeout_s
+      value: "$(var startup_timeout_s)"

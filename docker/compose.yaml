@@ -3,7 +3,7 @@
 #   docker compose -f docker/compose.yaml exec controller ddcctl topic list
 # The same executables, parameter files and overrides as the launch file (test/static checks that),
 # with the launch arguments as environment variables: REAL_TIME_FACTOR (10.0), SEED (1),
-# CLOCK_RATE_HZ (200.0), CAN_PORT (20000), FOXGLOVE_PORT (8765), DDC_CONFIG (paper | best), ROS_DOMAIN_ID (0). What differs from the launch file, because the
+# CLOCK_RATE_HZ (200.0), CAN_PORT (20000), FOXGLOVE_PORT (8765), STARTUP_TIMEOUT_S (30.0), DDC_CONFIG (paper | best), ROS_DOMAIN_ID (0). What differs from the launch file, because the
 # nodes are on a bridge network instead of one host:
 # - discovery goes through a Fast DDS discovery server (the `discovery` service; Fast DDS resolves
 #   the host name in ROS_DISCOVERY_SERVER), and only over UDPv4: containers share no /dev/shm;
@@ -209,6 +209,8 @@ services:
       - autostart:=true
       - -p
       - bond_timeout_s:=1.0
+      - -p
+      - transition_timeout_s:=${STARTUP_TIMEOUT_S:-30.0}
 
 networks:
   ddc:

@@ -99,6 +99,16 @@ std::optional<double> t_conv_of(const fs::path& frames, double band) {
   return control::t_conv(t, v, kTargetKmh, band);
 }
 
+/// The WARN and ERROR lines of a launcher's output (its nodes' logs), for a failure message.
+std::string warnings_and_errors(const std::string& output) {
+  std::istringstream lines(output);
+  std::string kept;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find("] [WARN] ") != std::string::npos || line.find("] [ERROR] ") != std::string::npos) kept += line + "\n";
+  }
+  return kept;
+}
+
 TEST(Bringup, SimLaunchRunsTheProtocolAndShowsEveryTopic) {
   Scratch scratch("ddc_bringup_protocol");
   LaunchedStack stack(kProtocolDomain, fs::path(scratch.str()), kProtocolRealTimeFactor);
@@ -119,7 +129,8 @@ TEST(Bringup, SimLaunchRunsTheProtocolAndShowsEveryTopic) {
   ASSERT_TRUE(pid1) << "PID1 never held ±20 % on the stack";
   EXPECT_LE(*pid1, kSettleBoundS);
   const auto ddc = t_conv_of(out / "ddc_best_5kmh_frames.csv", 0.3);
-  ASSERT_TRUE(ddc) << "the best DDC never held ±30 % on the stack";
+  ASSERT_TRUE(ddc) << "the best DDC never held ±30 % on the stack; the stack's warnings and errors:\n"
+                   << warnings_and_errors(stack.output());
   EXPECT_LE(*ddc, kSettleBoundS);
   // The in-process twin ran too, with the same seeds.
   EXPECT_TRUE(fs::exists(out / "in_process/best/results.json"));

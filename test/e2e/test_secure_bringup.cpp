@@ -161,7 +161,11 @@ TEST(SecureBringup, ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter) {
   // Unicast-only discovery (config/dds/udp_loopback_unicast.xml says why): with the default
   // multicast + unicast discovery, Fast DDS 2.9.1 left a pair of secure participants that were
   // discovered at the same moment unauthenticated in most runs.
-  LaunchedStack stack(kSecureDomain, dir, kRealTimeFactor, {"security:=" + (dir / "keys").string()},
+  // Under a sanitizer the handshakes of nine secure participants took longer than the manager's
+  // default 30 s per node in the whole TSan run (plant_sim/get_state not found): 120 s there.
+  LaunchedStack stack(kSecureDomain, dir, kRealTimeFactor,
+                      {"security:=" + (dir / "keys").string(),
+                       std::string("startup_timeout_s:=") + (DDC_SANITIZED ? "120.0" : "30.0")},
                       "bringup/sim_secure.launch.yaml", DDC_UDP_UNICAST_PROFILE);
 
   // The test drives the stack as the operator. Seen on this 2-core machine at load 35–45: a

@@ -1,8 +1,10 @@
 #include "ddc/ddcnet/stream.hpp"
 
 #include <array>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <string_view>
 
@@ -128,9 +130,12 @@ void StreamCsvWriter::FileCloser::operator()(std::FILE* file) const { std::fclos
 
 StreamCsvWriter::StreamCsvWriter(const std::string& path)
     : path_(path), file_(std::fopen(path.c_str(), "wb")) {
-  if (!file_) throw StreamError(path + ": cannot open stream CSV for writing");
+  if (!file_) throw StreamError(path + ": cannot open stream CSV for writing: " + std::strerror(errno));
+  errno = 0;
   if (std::fprintf(file_.get(), "%s\n", kStreamCsvHeader) < 0 || std::fflush(file_.get()) != 0) {
-    throw StreamError(path + ":1: cannot write header");
+    const int error = errno;
+    throw StreamError(path + ":1: cannot write header" +
+                      (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
   }
 }
 
@@ -153,9 +158,13 @@ void StreamCsvWriter::append(const StreamRow& row) {
   }
   *out++ = '\n';
   const auto length = static_cast<std::size_t>(out - buffer.data());
+  errno = 0;
   if (std::fwrite(buffer.data(), 1, length, file_.get()) != length ||
       std::fflush(file_.get()) != 0) {
-    throw StreamError(where(path_, line_ + 1) + "write error");
+    // The reason (ENOSPC, EFBIG past RLIMIT_FSIZE, EIO) is the user's to see.
+    const int error = errno;
+    throw StreamError(where(path_, line_ + 1) + "write error" +
+                      (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
   }
   ++line_;
 }

@@ -1,7 +1,9 @@
 // The stream CSV: writer/reader round trip and the reader's errors (path:line).
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
+#include <csignal>
 #include <limits>
 
 #include "ddc/ddcnet/stream.hpp"
@@ -55,6 +57,41 @@ TEST(StreamCsv, WriterFlushesEveryRowSoAReaderSeesItAtOnce) {
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[1].velocity_kmh, 1.75);
   EXPECT_EQ(rows[1].command_deg, 12.5);
+}
+
+TEST(StreamCsv, AWriteErrorSaysWhy) {
+  // /dev/full fails every write with ENOSPC: the error names the file and the reason.
+  try {
+    StreamCsvWriter writer("/dev/full");
+    FAIL() << "wrote a header to /dev/full";
+  } catch (const StreamError& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/full:1: cannot write header: No space left on device"),
+              std::string::npos) << e.what();
+  }
+  // A row past the file size limit fails with EFBIG (SIGXFSZ ignored), as a full disk with ENOSPC.
+  TempDir dir;
+  const std::string path = dir.file("limited.csv");
+  StreamCsvWriter writer(path);
+  std::string error;
+  {
+    const auto previous_handler = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit previous{};
+    getrlimit(RLIMIT_FSIZE, &previous);
+    rlimit limit = previous;
+    limit.rlim_cur = 400;
+    setrlimit(RLIMIT_FSIZE, &limit);
+    for (int i = 0; i < 100 && error.empty(); ++i) {
+      try {
+        writer.append({0.2 * i, 1.5, 0.0, 10.0, 0.0, 12.0, 5.0});
+      } catch (const StreamError& e) {
+        error = e.what();
+      }
+    }
+    setrlimit(RLIMIT_FSIZE, &previous);
+    std::signal(SIGXFSZ, previous_handler);
+  }
+  EXPECT_NE(error.find("limited.csv:"), std::string::npos) << error;
+  EXPECT_NE(error.find("write error: File too large"), std::string::npos) << error;
 }
 
 TEST(StreamCsv, WriterRejectsNonFiniteValue) {

@@ -139,10 +139,19 @@ class Protocol {
     } else {
       stack_.set_parameters(o_.controller, {{"target_kmh", x.exploration_target_kmh}, {"mode", std::string("random")}});
     }
+    stack_.clear_faults(o_.controller);
     stack_.trigger(o_.controller + "/rearm");
     stack_.wait_sim_time(t0 + x.exploration_duration_s, o_.timeout);
+    const std::string armed = stack_.diagnostic_value(o_.controller, "armed");
     stack_.set_parameters(o_.controller, {{"mode", std::string("idle")}});
     stack_.record(o_.recorder, "stop");
+    // A released exploration records a car at rest: the model learns nothing. Say so.
+    std::string problem;
+    for (const std::string& f : stack_.faults(o_.controller)) problem += (problem.empty() ? "" : "; ") + f;
+    if (!problem.empty() || armed == "false") {
+      problem = "controller released the pedal (" + (problem.empty() ? "disarmed" : problem) + "): " +
+                stack_.diagnostic_value(o_.controller, "message");
+    }
     const experiment::Episode e = episode_from(stack_, t0, x.exploration_duration_s);
     experiment::write_frames(dir() + (v.name == "paper" ? "exploration_frames.csv" : "exploration_" + v.name + "_frames.csv"), e);
     double lo = 0, hi = 0;
@@ -153,7 +162,8 @@ class Protocol {
     }
     say("explore (" + v.name + "): " + fixed(x.exploration_duration_s, 1) + " s of sim time, mode " +
         x.exploration_mode + ", speed " + fixed(lo, 2) + " .. " + fixed(hi, 2) + " km/h, " +
-        std::to_string(e.rows.size()) + " ticks, in " + fixed(wall_since(wall), 1) + " s wall -> " + session);
+        std::to_string(e.rows.size()) + " ticks, in " + fixed(wall_since(wall), 1) + " s wall -> " + session +
+        (problem.empty() ? "" : "; STACK PROBLEM: " + problem));
     return session;
   }
 
