@@ -102,7 +102,25 @@ class Protocol {
     const std::string reply = stack_.trigger(o_.plant_sim + "/reset");
     const std::size_t at = reply.find("at sim time ");
     if (at == std::string::npos) throw StackError(o_.plant_sim + "/reset: unexpected reply '" + reply + "'");
-    return std::stod(reply.substr(at + 12));
+    const double reset_s = std::stod(reply.substr(at + 12));
+    // The reset puts the car at rest at once. To vehicle_can_adapter that is a jump no car
+    // makes: it drops the speed frames until its allowance covers the jump, a few frames, which
+    // at real-time factor 1 outlasts its stale timeout. The episode starts when vehicle/state
+    // carries the car at rest (a sample stamped after the reset, below 1 km/h: a frame the
+    // plant sent before the swap may still arrive after it), so that the controller is armed on
+    // valid data.
+    const auto deadline = SteadyClock::now() + o_.timeout;
+    for (;;) {
+      for (const auto& f : stack_.frames(reset_s, 1e12)) {
+        if (f.speed_kmh < 1.0) return f.time_s;
+      }
+      if (SteadyClock::now() > deadline) {
+        throw StackError(o_.plant_sim + "/reset at sim time " + fixed(reset_s, 3) + " s: no vehicle/state sample after it in " +
+                         fixed(std::chrono::duration<double>(o_.timeout).count(), 0) + " s of wall time (vehicle_can_adapter: " +
+                         stack_.diagnostic_value("vehicle_can_adapter", "message") + ")");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
   }
 
   /// Idle, and the controller and the trainer configured for @p v (parameters read at
