@@ -5,3 +5,9 @@ ddc_add_node_test(NAME node.foxglove_bridge
   ARGS $<TARGET_FILE:ddc_launch> ${DDC_SOURCE_DIR} ${DDC_CONFIG_DIR}/dds/udp_loopback.xml 11
   TIMEOUT 300
   LABELS e2e)
+if(DDC_SANITIZE)
+  # Under TSan the bridge serving two clients at factor 10 was CPU-bound (vehicle/state at 26 Hz
+  # of sim time on the fast client): the test measures a slow client's effect, not the build's
+  # speed, so a sanitizer build runs the stack in real time.
+  set_tests_properties(node.foxglove_bridge PROPERTIES ENVIRONMENT "DDC_REAL_TIME_FACTOR=1.0")
+endif()

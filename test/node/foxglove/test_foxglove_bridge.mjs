@@ -54,8 +54,10 @@ const stampNs = (s) => BigInt(s.stamp.sec) * 1_000_000_000n + BigInt(s.stamp.nan
 
 // --- the stack ---------------------------------------------------------------------------------
 let output = "";
+// 10 as in sim.launch.yaml; a sanitizer build sets DDC_REAL_TIME_FACTOR=1.0 (test/node/foxglove/CMakeLists.txt).
+const realTimeFactor = process.env.DDC_REAL_TIME_FACTOR ?? "10.0";
 const launcher = spawn(launchBinary, [
-  path.join(sourceDir, "bringup/sim.launch.yaml"), "real_time_factor:=10.0", `domain_id:=${domain}`,
+  path.join(sourceDir, "bringup/sim.launch.yaml"), `real_time_factor:=${realTimeFactor}`, `domain_id:=${domain}`,
   `data_dir:=${path.join(scratch, "data")}`, `can_port:=${canPort}`, `foxglove_port:=${port}`,
 ], {
   cwd: sourceDir,
@@ -178,8 +180,10 @@ async function main() {
   console.log(`1. ${state.channels.size} channels advertised, every schema parsed (${kDesignTopics.length} design topics)`);
 
   // 2. vehicle/state at 50 Hz for 5 s of sim time, decoded; time messages follow `clock`.
-  const baseline = await measureVehicleState(state, 1500);  // 1.5 s wall = ~15 s sim at real_time_factor 10
-  assert.ok(baseline.span_s >= 5, `only ${baseline.span_s} s of vehicle/state sim time in 1.5 s wall`);
+  // 1.5 s wall = ~15 s sim at real_time_factor 10; at a lower factor, long enough for 5 s of sim time.
+  const baselineMs = Math.max(1500, Math.ceil(6000 / Number(realTimeFactor)));
+  const baseline = await measureVehicleState(state, baselineMs);
+  assert.ok(baseline.span_s >= 5, `only ${baseline.span_s} s of vehicle/state sim time in ${baselineMs / 1000} s wall`);
   const t0 = baseline.stamps[0];
   const inFirst5s = baseline.stamps.filter((t) => t - t0 < 5_000_000_000n).length;
   assert.ok(inFirst5s >= 0.8 * 250, `${inFirst5s} vehicle/state samples in the first 5 s (50 Hz = 250)`);
