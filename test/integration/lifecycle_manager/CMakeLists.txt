@@ -8,8 +8,12 @@ target_compile_definitions(test_integration_lifecycle_manager PRIVATE
   DDC_TALKER_PATH="$<TARGET_FILE:ddc_example_talker>"
   DDC_LIFECYCLE_MANAGER_PATH="$<TARGET_FILE:lifecycle_manager>"
   DDC_DDCCTL_PATH="$<TARGET_FILE:ddcctl>"
-  DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml")
-add_dependencies(test_integration_lifecycle_manager ddc_example_talker lifecycle_manager ddcctl)
+  DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml"
+  DDC_UDP_UNICAST_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback_unicast.xml"
+  DDC_MAKE_SECURITY="${DDC_SOURCE_DIR}/scripts/make_security.sh"
+  DDC_TRAINER_PATH="$<TARGET_FILE:trainer>"
+  DDC_TRAINER_PARAMS="${DDC_CONFIG_DIR}/trainer.yaml")
+add_dependencies(test_integration_lifecycle_manager ddc_example_talker lifecycle_manager ddcctl trainer)
 gtest_discover_tests(test_integration_lifecycle_manager
   TEST_PREFIX "integration.lifecycle_manager."
   DISCOVERY_TIMEOUT 60

@@ -1,9 +1,14 @@
 // lifecycle_manager against talker processes over loopback DDS: startup order, a failed
 // configure reported with the node and its reason, manage_nodes, is_active, and the restore of
 // a kill -9'd talker (the test plays the launcher that respawns it) with the parameter value
-// set at run time before the kill. Each test has its own ROS_DOMAIN_ID (115–119).
+// set at run time before the kill; with DDS-Security, a node reached from a fresh participant.
+// Each test has its own ROS_DOMAIN_ID (115–119, 168).
+#include <unistd.h>
+
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -234,6 +239,44 @@ TEST(LifecycleManager, RestoresAKilledAndRespawnedNodeToActiveWithItsRunTimePara
 TEST(LifecycleManager, RestoresANodeRespawnedFasterThanTheBondTimeout) {
   Rig rig(119);
   restore_after_kill(rig, 60.0, false);
+}
+
+}  // namespace
+
+namespace {
+
+/// With DDS-Security on, a node whose services the manager has not seen within 10 s is tried
+/// again from a fresh participant of the manager's identity (a pair of secure participants
+/// whose handshake stalled never matches; a new participant does). Played here by a node that
+/// starts 12 s after the manager: the startup completes through the fresh participant, and the
+/// manager says so. Domain 168, unicast-only discovery as the secure stack runs.
+TEST(LifecycleManager, WithSecurityANodeUnseenForTenSecondsIsReachedFromAFreshParticipant) {
+  const std::string keys = "/tmp/ddc_test_lm_secure_" + std::to_string(::getpid());
+  std::filesystem::remove_all(keys);
+  const ddc::test::Finished made = ddc::test::run("/bin/bash", {DDC_MAKE_SECURITY, "--out", keys, "--days", "30"}, 120s);
+  ASSERT_EQ(made.exit_code, 0) << made.output;
+  setenv("ROS_DOMAIN_ID", "168", 1);
+  setenv("FASTRTPS_DEFAULT_PROFILES_FILE", DDC_UDP_UNICAST_PROFILE, 1);
+  setenv("ROS_SECURITY_ENABLE", "true", 1);
+  setenv("ROS_SECURITY_STRATEGY", "Enforce", 1);
+  setenv("ROS_SECURITY_KEYSTORE", keys.c_str(), 1);
+  {
+    ChildProcess lm(DDC_LIFECYCLE_MANAGER_PATH,
+                    {"-p", "node_names:=[trainer]", "-p", "autostart:=true", "-p", "bond_timeout_s:=0.0", "-p",
+                     "transition_timeout_s:=60.0"});
+    std::this_thread::sleep_for(12s);
+    const std::string models = keys + "/models";
+    ChildProcess trainer(DDC_TRAINER_PATH, {"--name", "trainer", "--params-file", DDC_TRAINER_PARAMS, "-p",
+                                            "model_dir:=" + models});
+    EXPECT_TRUE(wait_until([&] { return at(lm.output(), "startup done") != std::string::npos; }, 90s))
+        << lm.describe() << "\ntrainer: " << trainer.describe();
+    EXPECT_NE(at(lm.output(), "no server for 'trainer/get_state' within 10 s with security on: retrying from a fresh "
+                              "participant (1 of 3)"),
+              std::string::npos)
+        << lm.output();
+  }
+  for (const char* v : {"ROS_SECURITY_ENABLE", "ROS_SECURITY_STRATEGY", "ROS_SECURITY_KEYSTORE"}) unsetenv(v);
+  std::filesystem::remove_all(keys);
 }
 
 }  // namespace
