@@ -1,5 +1,7 @@
 #include "ddc/can/dbc.hpp"
 
+#include <cmath>
+
 namespace ddc::can {
 namespace {
 
@@ -54,6 +56,16 @@ const AttributeDefinition* DbcDatabase::find_attribute_definition(std::string_vi
     if (d.name == name) return &d;
   }
   return nullptr;
+}
+
+std::optional<double> DbcDatabase::cycle_time_ms(const Message& message) const {
+  const auto v = attribute(message.attributes, "GenMsgCycleTime");
+  if (!v) return std::nullopt;
+  double ms = 0;
+  if (const auto* i = std::get_if<std::int64_t>(&*v)) ms = static_cast<double>(*i);
+  if (const auto* d = std::get_if<double>(&*v)) ms = *d;
+  if (!(ms > 0) || !std::isfinite(ms)) return std::nullopt;
+  return ms;
 }
 
 std::optional<AttributeValue> DbcDatabase::attribute(const AttributeMap& object,

@@ -126,6 +126,11 @@ std::vector<StreamRow> read_stream_csv(const std::string& path, std::size_t min_
   return rows;
 }
 
+namespace {
+/// ": <reason>" of a failed stdio write (ENOSPC, EFBIG past RLIMIT_FSIZE, EIO), "" without one.
+std::string errno_suffix(int error) { return error != 0 ? std::string(": ") + std::strerror(error) : std::string(); }
+}  // namespace
+
 void StreamCsvWriter::FileCloser::operator()(std::FILE* file) const { std::fclose(file); }
 
 StreamCsvWriter::StreamCsvWriter(const std::string& path)
@@ -133,9 +138,7 @@ StreamCsvWriter::StreamCsvWriter(const std::string& path)
   if (!file_) throw StreamError(path + ": cannot open stream CSV for writing: " + std::strerror(errno));
   errno = 0;
   if (std::fprintf(file_.get(), "%s\n", kStreamCsvHeader) < 0 || std::fflush(file_.get()) != 0) {
-    const int error = errno;
-    throw StreamError(path + ":1: cannot write header" +
-                      (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
+    throw StreamError(path + ":1: cannot write header" + errno_suffix(errno));
   }
 }
 
@@ -161,10 +164,7 @@ void StreamCsvWriter::append(const StreamRow& row) {
   errno = 0;
   if (std::fwrite(buffer.data(), 1, length, file_.get()) != length ||
       std::fflush(file_.get()) != 0) {
-    // The reason (ENOSPC, EFBIG past RLIMIT_FSIZE, EIO) is the user's to see.
-    const int error = errno;
-    throw StreamError(where(path_, line_ + 1) + "write error" +
-                      (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
+    throw StreamError(where(path_, line_ + 1) + "write error" + errno_suffix(errno));
   }
   ++line_;
 }

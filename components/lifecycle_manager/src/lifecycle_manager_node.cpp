@@ -62,65 +62,6 @@ class LifecycleManagerNode::DdsDriver : public NodeDriver {
     }
   }
 
- private:
-  void make_clients(const std::string& node, const std::shared_ptr<core::Context>& context) {
-    {
-      const auto old = clients_.find(node);
-      if (old != clients_.end()) old->second.events.reset();  // its callback is done before the swap
-    }
-    Clients& c = clients_[node];
-    c.get_state = std::make_unique<core::Client<srv::GetState_Request, srv::GetState_Response>>(context, node + "/get_state");
-    c.change_state =
-        std::make_unique<core::Client<srv::ChangeState_Request, srv::ChangeState_Response>>(context, node + "/change_state");
-    c.set_parameters = std::make_unique<
-        core::Client<srv::SetParametersAtomically_Request, srv::SetParametersAtomically_Response>>(
-        context, node + "/set_parameters_atomically");
-    c.events = std::make_unique<core::Subscription<ddc_msgs::msg::TransitionEvent>>(
-        context, core::dds_topic_name(node + "/transition_event"), core::qos::kEvent,
-        [this, node](const ddc_msgs::msg::TransitionEvent& e) {
-          if (e.reason().empty()) return;
-          {
-            std::lock_guard lock(mutex_);
-            Reason& r = reasons_[node];
-            r.text = e.reason();
-            ++r.count;
-          }
-          changed_.notify_all();
-        });
-  }
-
-  /// Waits up to the timeout for @p node's services. With DDS-Security on, a participant pair
-  /// whose PKI-DH handshake stalls never matches (Fast DDS 2.9.1; a new participant of the same
-  /// identity does, see the README): when the services stay unseen for kRenewAfter, this node's
-  /// clients move to a fresh participant, up to kMaxRenewals times within the timeout.
-  bool reach(const std::string& node, std::string& error) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout_;
-    const bool secure = context_->enclave().has_value();
-    for (int renewals = 0;; ++renewals) {
-      const auto remaining = deadline - std::chrono::steady_clock::now();
-      const bool may_renew = secure && renewals < kMaxRenewals;
-      const auto wait = may_renew ? std::min<std::chrono::nanoseconds>(remaining, kRenewAfter) : remaining;
-      if (clients(node).get_state->wait_for_service(std::max<std::chrono::nanoseconds>(wait, 0ns))) return true;
-      if (!may_renew || std::chrono::steady_clock::now() >= deadline) break;
-      core::ContextOptions options = context_->options();
-      options.security = context_->enclave();  // the same identity, whatever the name resolves to
-      try {
-        renewed_.push_back(core::Context::create(options));
-      } catch (const std::exception& e) {
-        error = "cannot create a fresh participant to reach '" + node + "': " + e.what();
-        return false;
-      }
-      make_clients(node, renewed_.back());
-      warn_("no server for '" + node + "/get_state' within " + core::detail::seconds_text(kRenewAfter) +
-            " with security on: retrying from a fresh participant (" + std::to_string(renewals + 1) + " of " +
-            std::to_string(kMaxRenewals) + ")");
-    }
-    error = "no server for service '" + node + "/get_state' within " + core::detail::seconds_text(timeout_) +
-            " (is the node running, on this ROS_DOMAIN_ID?)";
-    return false;
-  }
-
- public:
   TransitionOutcome change_state(const std::string& node, Transition transition) override {
     TransitionOutcome outcome;
     std::uint64_t events_before = 0;
@@ -179,6 +120,63 @@ class LifecycleManagerNode::DdsDriver : public NodeDriver {
     const auto it = clients_.find(node);
     if (it == clients_.end()) throw std::runtime_error("node '" + node + "' is not in node_names");
     return it->second;
+  }
+
+  void make_clients(const std::string& node, const std::shared_ptr<core::Context>& context) {
+    {
+      const auto old = clients_.find(node);
+      if (old != clients_.end()) old->second.events.reset();  // its callback is done before the swap
+    }
+    Clients& c = clients_[node];
+    c.get_state = std::make_unique<core::Client<srv::GetState_Request, srv::GetState_Response>>(context, node + "/get_state");
+    c.change_state =
+        std::make_unique<core::Client<srv::ChangeState_Request, srv::ChangeState_Response>>(context, node + "/change_state");
+    c.set_parameters = std::make_unique<
+        core::Client<srv::SetParametersAtomically_Request, srv::SetParametersAtomically_Response>>(
+        context, node + "/set_parameters_atomically");
+    c.events = std::make_unique<core::Subscription<ddc_msgs::msg::TransitionEvent>>(
+        context, core::dds_topic_name(node + "/transition_event"), core::qos::kEvent,
+        [this, node](const ddc_msgs::msg::TransitionEvent& e) {
+          if (e.reason().empty()) return;
+          {
+            std::lock_guard lock(mutex_);
+            Reason& r = reasons_[node];
+            r.text = e.reason();
+            ++r.count;
+          }
+          changed_.notify_all();
+        });
+  }
+
+  /// Waits up to the timeout for @p node's services. With DDS-Security on, a participant pair
+  /// whose PKI-DH handshake stalls never matches (Fast DDS 2.9.1; a new participant of the same
+  /// identity does, see the README): when the services stay unseen for kRenewAfter, this node's
+  /// clients move to a fresh participant, up to kMaxRenewals times within the timeout.
+  bool reach(const std::string& node, std::string& error) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout_;
+    const bool secure = context_->enclave().has_value();
+    for (int renewals = 0;; ++renewals) {
+      const auto remaining = deadline - std::chrono::steady_clock::now();
+      const bool may_renew = secure && renewals < kMaxRenewals;
+      const auto wait = may_renew ? std::min<std::chrono::nanoseconds>(remaining, kRenewAfter) : remaining;
+      if (clients(node).get_state->wait_for_service(std::max<std::chrono::nanoseconds>(wait, 0ns))) return true;
+      if (!may_renew || std::chrono::steady_clock::now() >= deadline) break;
+      core::ContextOptions options = context_->options();
+      options.security = context_->enclave();  // the same identity, whatever the name resolves to
+      try {
+        renewed_.push_back(core::Context::create(options));
+      } catch (const std::exception& e) {
+        error = "cannot create a fresh participant to reach '" + node + "': " + e.what();
+        return false;
+      }
+      make_clients(node, renewed_.back());
+      warn_("no server for '" + node + "/get_state' within " + core::detail::seconds_text(kRenewAfter) +
+            " with security on: retrying from a fresh participant (" + std::to_string(renewals + 1) + " of " +
+            std::to_string(kMaxRenewals) + ")");
+    }
+    error = "no server for service '" + node + "/get_state' within " + core::detail::seconds_text(timeout_) +
+            " (is the node running, on this ROS_DOMAIN_ID?)";
+    return false;
   }
 
   static constexpr std::chrono::nanoseconds kRenewAfter = 10s;

@@ -189,9 +189,9 @@ VehicleCanAdapterNode::CallbackReturn VehicleCanAdapterNode::on_configure(State)
     return CallbackReturn::Failure;
   }
   log().info("configured: " + get<std::string>("transport") + " source, " + get<std::string>("dbc_file") +
-             ", speed-jump check allows " + std::to_string(get<double>("max_accel_mps2")) + " m/s² over " +
+             ", speed-jump check over " +
              (tracker_->speed_frame_period() > Nanos::zero()
-                  ? std::to_string(std::chrono::duration<double, std::milli>(tracker_->speed_frame_period()).count()) +
+                  ? std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(tracker_->speed_frame_period()).count()) +
                         " ms per speed frame or the arrival times, whichever is longer"
                   : std::string("the arrival times (no speed frame period)")));
   return CallbackReturn::Success;

@@ -39,18 +39,11 @@ VehicleStateTracker::Tracked VehicleStateTracker::locate(const can::DbcDatabase&
 }
 
 Nanos VehicleStateTracker::dbc_cycle_time(const can::DbcDatabase& db, const Tracked& t) {
-  for (const can::Message& m : db.messages) {
-    if (m.id != t.id || m.extended != t.extended) continue;
-    const auto v = db.attribute(m.attributes, "GenMsgCycleTime");
-    if (!v) return Nanos::zero();
-    double ms = 0;
-    if (const auto* i = std::get_if<std::int64_t>(&*v)) ms = static_cast<double>(*i);
-    if (const auto* d = std::get_if<double>(&*v)) ms = *d;
-    // A period of a minute or more is no cyclic message; neither is 0 (the usual default).
-    if (!(ms > 0) || !(ms < 60000)) return Nanos::zero();
-    return Nanos(std::llround(ms * 1e6));
-  }
-  return Nanos::zero();
+  const can::Message* m = db.find_message(t.id, t.extended);
+  const std::optional<double> ms = m != nullptr ? db.cycle_time_ms(*m) : std::nullopt;
+  // A period of a minute or more is no cyclic message: it would excuse any jump.
+  if (!ms || *ms >= 60000) return Nanos::zero();
+  return Nanos(std::llround(*ms * 1e6));
 }
 
 VehicleStateTracker::VehicleStateTracker(can::DbcCodec codec, TrackerOptions options)

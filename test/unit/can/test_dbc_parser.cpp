@@ -113,6 +113,11 @@ TEST_F(ConstructsDbc, ReadsAttributeDefinitionsDefaultsAndValues) {
   EXPECT_EQ(db_->attribute(message("INTEL_ODD").attributes, "GenMsgCycleTime"), AttributeValue{std::int64_t{20}});
   // Not set on MOTOROLA_ODD: the BA_DEF_DEF_ default applies.
   EXPECT_EQ(db_->attribute(message("MOTOROLA_ODD").attributes, "GenMsgCycleTime"), AttributeValue{std::int64_t{100}});
+  // The send period, the same way: its own value, else the default.
+  EXPECT_EQ(db_->cycle_time_ms(message("INTEL_ODD")), 20.0);
+  EXPECT_EQ(db_->cycle_time_ms(message("MOTOROLA_ODD")), 100.0);
+  DbcDatabase none;
+  EXPECT_EQ(none.cycle_time_ms(Message{}), std::nullopt) << "neither a value nor a default";
   EXPECT_EQ(db_->attribute(message("MOTOROLA_ODD").attributes, "SendType"), AttributeValue{std::string("IfActive")});
   EXPECT_EQ(db_->attribute(message("INTEL_ODD").attributes, "SendType"), AttributeValue{std::string("Event")});
   EXPECT_EQ(db_->attribute(db_->find_node("ECU_A")->attributes, "NodeAddress"), AttributeValue{std::int64_t{18}});

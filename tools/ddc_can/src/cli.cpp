@@ -228,9 +228,7 @@ int dump(const Arguments& a, std::ostream& out, std::ostream& err) {
     std::snprintf(id, sizeof id, "0x%X", static_cast<unsigned>(m.id));
     out << m.name << "  id " << id << (m.extended ? " (extended)" : "") << "  " << m.length << " bytes";
     if (!m.transmitter.empty()) out << "  from " << m.transmitter;
-    if (const auto cycle = db.attribute(m.attributes, "GenMsgCycleTime")) {
-      if (const auto* ms = std::get_if<std::int64_t>(&*cycle); ms != nullptr && *ms > 0) out << "  cycle " << *ms << " ms";
-    }
+    if (const auto cycle_ms = db.cycle_time_ms(m)) out << "  cycle " << format_number(*cycle_ms) << " ms";
     out << "\n";
     for (const Signal& s : m.signals) {
       out << "  " << s.name << "  start " << s.start_bit << "  " << s.length << " bits  " << byte_order_name(s) << " ("

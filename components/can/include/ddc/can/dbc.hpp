@@ -195,6 +195,9 @@ class DbcDatabase {
   /// The value of `name` on an object's attribute map, else the definition's default, else
   /// nullopt. ENUM values are returned as their label (string).
   std::optional<AttributeValue> attribute(const AttributeMap& object, std::string_view name) const;
+  /// @p message's send period, GenMsgCycleTime [ms]; nullopt when unset, not a number or not
+  /// positive (0 is the usual default: no cyclic message).
+  std::optional<double> cycle_time_ms(const Message& message) const;
 
  private:
   std::unordered_map<std::uint64_t, std::size_t> by_id_;
