@@ -19,6 +19,7 @@ namespace {
 using namespace std::chrono_literals;
 using ddc::test::bytes_of;
 using ddc::test::Collector;
+using ddc::test::eventually;
 using ddc::test::files_in;
 using ddc::test::param;
 using ddc::test::Scratch;
@@ -50,7 +51,11 @@ TEST(TrainerEnsemble, ThreeMembersAreTrainedWrittenAndPublishedAsOneEnsemble) {
                                       {param("model_dir", dir / "models"), param("hidden", std::vector<std::int64_t>{8}),
                                        param("ensemble_members", std::int64_t{3})}});
   ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
+  // Both sides: the trainer's writer must have matched the probe too, or the first (volatile)
+  // samples of a training that takes milliseconds go nowhere.
   ASSERT_TRUE(progress.wait_matched()) << "trainer/progress not discovered within 10 s";
+  ASSERT_TRUE(eventually([&] { return node->count_subscribers("trainer/progress") > 0; }, ddc::test::kDiscoveryTimeout))
+      << "the trainer's trainer/progress writer did not match the probe within 10 s";
   ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
   core::Client<TrainRequest, TrainResponse> train(probe_context, "trainer/train");
   TrainRequest request;

@@ -65,7 +65,11 @@ TEST(TrainerNode, RefusesBadDatasetsTrainsCancelsAndPublishesALatchedModel) {
   auto node = core::make_node<TrainerNode>(node_context,
                                            core::NodeOptions{"trainer", {param("model_dir", dir / "models")}});
   ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
+  // Both sides: the trainer's writer must have matched the probe too, or the first (volatile)
+  // samples of a training that takes milliseconds go nowhere.
   ASSERT_TRUE(progress.wait_matched()) << "trainer/progress not discovered within 10 s";
+  ASSERT_TRUE(eventually([&] { return node->count_subscribers("trainer/progress") > 0; }, ddc::test::kDiscoveryTimeout))
+      << "the trainer's trainer/progress writer did not match the probe within 10 s";
   ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
   core::Client<TrainRequest, TrainResponse> train(probe_context, "trainer/train");
 
@@ -181,7 +185,11 @@ TEST(TrainerNode, TrainsTheBeyondThePaperShapeItsParametersName) {
       node_context, core::NodeOptions{"trainer", {param("model_dir", dir / "models"), param("past_commands", std::int64_t{2}),
                                                   param("past_speeds", std::int64_t{3}), param("delta_output", true)}});
   ASSERT_TRUE(node->trigger(core::Transition::Configure).succeeded());
+  // Both sides: the trainer's writer must have matched the probe too, or the first (volatile)
+  // samples of a training that takes milliseconds go nowhere.
   ASSERT_TRUE(progress.wait_matched()) << "trainer/progress not discovered within 10 s";
+  ASSERT_TRUE(eventually([&] { return node->count_subscribers("trainer/progress") > 0; }, ddc::test::kDiscoveryTimeout))
+      << "the trainer's trainer/progress writer did not match the probe within 10 s";
   ASSERT_TRUE(node->trigger(core::Transition::Activate).succeeded());
   core::Client<TrainRequest, TrainResponse> train(probe_context, "trainer/train");
   ASSERT_TRUE(train.call(train_request(dir / "stream.csv", kEpochs), 10s).accepted());

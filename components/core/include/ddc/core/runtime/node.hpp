@@ -168,8 +168,29 @@ class Node {
   /// A lifecycle publisher: publish() sends only while the node is activating or active.
   template <class T>
   std::shared_ptr<Publisher<T>> create_publisher(std::string_view topic, const QosProfile& qos) {
-    return std::make_shared<Publisher<T>>(context_, dds_topic_name(resolve_name(topic, name_)), qos,
-                                          active_);
+    const std::string resolved = resolve_name(topic, name_);
+    auto publisher = std::make_shared<Publisher<T>>(context_, dds_topic_name(resolved), qos, active_);
+    std::weak_ptr<Publisher<T>> weak = publisher;
+    const std::lock_guard lock(publishers_mutex_);
+    std::erase_if(publisher_matches_, [](const PublisherMatches& m) { return m.alive.expired(); });
+    publisher_matches_.push_back({resolved, weak, [weak] {
+                                    const auto p = weak.lock();
+                                    return p ? p->matched_subscriptions() : 0;
+                                  }});
+    return publisher;
+  }
+  /// The subscriptions the writers of this node's live publishers on @p topic ("~/x" resolves as
+  /// in create_publisher) have matched, as rclcpp's count_subscribers. It is the writer side:
+  /// a subscriber that sees a match may not be matched by the writer yet, and a volatile sample
+  /// published before that does not reach it.
+  int count_subscribers(std::string_view topic) const {
+    const std::string resolved = resolve_name(topic, name_);
+    const std::lock_guard lock(publishers_mutex_);
+    int count = 0;
+    for (const PublisherMatches& m : publisher_matches_) {
+      if (m.topic == resolved) count += m.matched();
+    }
+    return count;
   }
   /// @p callback runs for every valid sample, serialised with the node's other callbacks, on
   /// the executor thread (or see Dispatch::InlineWhenIdle).
@@ -266,6 +287,14 @@ class Node {
   std::shared_ptr<Timer> diagnostic_timer_;
 
   std::vector<std::shared_ptr<void>> services_;
+  /// A publisher create_publisher() made: its resolved topic, whether it lives, its matches.
+  struct PublisherMatches {
+    std::string topic;
+    std::weak_ptr<void> alive;
+    std::function<int()> matched;
+  };
+  mutable std::mutex publishers_mutex_;
+  std::vector<PublisherMatches> publisher_matches_;
 
   const std::uint64_t incarnation_;
   Publisher<ddc_msgs::msg::Heartbeat> heartbeat_;
