@@ -16,7 +16,8 @@ target_compile_definitions(test_integration_stack PRIVATE
   DDC_VEHICLE_CAN_ADAPTER_PATH="$<TARGET_FILE:vehicle_can_adapter>"
   DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml")
 add_dependencies(test_integration_stack vehicle_can_adapter)
+# One launched stack at a time (RESOURCE_LOCK: README.md, "Tests that take turns").
 gtest_discover_tests(test_integration_stack
   TEST_PREFIX "integration.stack."
   DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 120)
+  PROPERTIES TIMEOUT 120 RESOURCE_LOCK launched_stack)
