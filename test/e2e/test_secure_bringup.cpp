@@ -58,6 +58,9 @@ constexpr double kTargetKmh = 5.0;
 constexpr auto kBringUp = 60s;        // bounds only: a loaded 2-core machine starts slowly
 constexpr auto kLoopBound = DDC_SANITIZED ? 600s : 180s;  // PID1 settles in ~5 sim s; bound: load 40
 constexpr auto kRogueWall = 8s;       // each intruder publishes this long (40 s of sim time at 5)
+// ddcctl's discovery window: a new secure participant authenticates with every node (a PKI-DH
+// handshake each) before their endpoints reach it; under TSan 10 s listed only some of them.
+constexpr const char* kDdcctlSpinS = DDC_SANITIZED ? "40" : "10";
 
 const std::vector<std::string>& kNodes = e2e::kStackNodes;
 using e2e::LaunchedStack;
@@ -277,7 +280,7 @@ TEST(SecureBringup, ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter) {
                                            "diagnostics"};
   std::string last_listing;
   const auto lists_all = [&] {
-    const test::Finished topics = test::run(DDCCTL_BINARY, {"--security", keys, "--spin-time", "10", "topic", "list"}, 120s);
+    const test::Finished topics = test::run(DDCCTL_BINARY, {"--security", keys, "--spin-time", kDdcctlSpinS, "topic", "list"}, 120s);
     last_listing = topics.output;
     const auto listed = lines_of(topics.output);
     return topics.exit_code == 0 && std::all_of(wanted.begin(), wanted.end(), [&](const std::string& t) {

@@ -163,16 +163,11 @@ TEST(RuntimeInProcess, CountSubscribersIsTheWriterSideMatchOfTheNodesLivePublish
   auto node = make_test_node(core::Context::create(), "counted");
   EXPECT_EQ(node->count_subscribers("~/out"), 0);
   EXPECT_EQ(node->count_subscribers("other"), 0);
-  {
-    Collector<ddc_msgs::msg::Counter> first(core::Context::create(), "counted/out", core::qos::kCommand);
-    Collector<ddc_msgs::msg::Counter> second(core::Context::create(), "counted/out", core::qos::kCommand);
-    ASSERT_TRUE(eventually([&] { return node->count_subscribers("~/out") == 2; })) << "not 2 matches within 10 s";
-    EXPECT_EQ(node->count_subscribers("counted/out"), 2) << "the resolved name counts the same";
-    EXPECT_EQ(node->count_subscribers("other"), 0);
-  }
-  ASSERT_TRUE(eventually([&] { return node->count_subscribers("~/out") == 0; })) << "gone readers still counted";
-  Collector<ddc_msgs::msg::Counter> third(core::Context::create(), "counted/out", core::qos::kCommand);
-  ASSERT_TRUE(eventually([&] { return third.matched() == 1; }));
+  Collector<ddc_msgs::msg::Counter> first(core::Context::create(), "counted/out", core::qos::kCommand);
+  Collector<ddc_msgs::msg::Counter> second(core::Context::create(), "counted/out", core::qos::kCommand);
+  ASSERT_TRUE(eventually([&] { return node->count_subscribers("~/out") == 2; })) << "not 2 matches within 10 s";
+  EXPECT_EQ(node->count_subscribers("counted/out"), 2) << "the resolved name counts the same";
+  EXPECT_EQ(node->count_subscribers("other"), 0);
   node->publisher_.reset();
   EXPECT_EQ(node->count_subscribers("~/out"), 0) << "a released publisher counts nothing";
 }

@@ -16,6 +16,9 @@ target_compile_definitions(test_integration_stack PRIVATE
   DDC_VEHICLE_CAN_ADAPTER_PATH="$<TARGET_FILE:vehicle_can_adapter>"
   DDC_UDP_LOOPBACK_PROFILE="${DDC_CONFIG_DIR}/dds/udp_loopback.xml")
 add_dependencies(test_integration_stack vehicle_can_adapter)
+if(DDC_SANITIZE)
+  target_compile_definitions(test_integration_stack PRIVATE DDC_SANITIZED=1)  # RecordTrainDrive's factor
+endif()
 # One launched stack at a time (RESOURCE_LOCK: README.md, "Tests that take turns").
 gtest_discover_tests(test_integration_stack
   TEST_PREFIX "integration.stack."

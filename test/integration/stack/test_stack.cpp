@@ -607,8 +607,15 @@ constexpr std::uint64_t kTrainSeed = 1;
 constexpr double kDdcRunS = 15.0;         // s of sim time in ddc mode (2.5 horizons)
 constexpr std::size_t kHorizon = 30;      // trainer.yaml horizon
 
+#ifndef DDC_SANITIZED
+#define DDC_SANITIZED 0  // set by test/integration/stack/CMakeLists.txt in a DDC_SANITIZE build
+#endif
+// Under TSan a DDC solve can outlast the 20 ms of wall time a 0.2 s tick has at factor 10 (seen:
+// 57 of the 60 commands the ddc phase needs); at 2 each tick has 100 ms.
+constexpr double kRecordTrainFactor = DDC_SANITIZED ? 2.0 : 10.0;
+
 TEST(Stack, RecordTrainDrive) {
-  Stack stack({.domain = kRecordTrainDomain, .real_time_factor = 10.0, .mode = "random", .controller = true,
+  Stack stack({.domain = kRecordTrainDomain, .real_time_factor = kRecordTrainFactor, .mode = "random", .controller = true,
                .adapter_process = false, .recorder_trainer = true});
   ASSERT_NO_FATAL_FAILURE(stack.bring_up());
   ASSERT_TRUE(stack.models.wait_matched()) << "trainer/model not discovered within 10 s";
