@@ -206,7 +206,9 @@ TEST(SecureBringup, ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter) {
       std::this_thread::sleep_for(500ms);
       return false;
     }
-  }, kBringUp)) << "the controller never accepted a re-arm; " << stack.output();
+  }, kBringUp)) << "the controller never accepted a re-arm; controller: " << client.diagnostics_text("controller")
+                 << "\nvehicle_can_adapter: " << client.diagnostics_text("vehicle_can_adapter")
+                 << "\nplant_sim: " << client.diagnostics_text("plant_sim") << "\n" << stack.output();
   const double armed_at = *client.sim_time_s();
   // A stale-data fault (this loaded machine stalls processes for seconds) releases the pedal
   // and latches until a re-arm; re-arm then, as an operator would, and count from there.
