@@ -119,11 +119,24 @@ TEST_F(DiscoveryServer, DdcctlListsTheTopicsAndNodesOfOthersThroughTheServer) {
   auto talker = ns->spawn(kTalker, {"--activate", "--param", "rate_hz:=20"});
   // The node's services first: the spin time of `list` then only has to collect its endpoints.
   ASSERT_EQ(ddcctl(*ns, {"lifecycle", "get", "talker"}).exit_code, 0);
-  const Finished topics = ddcctl(*ns, {"--spin-time", "3", "topic", "list"});
+  // Each ddcctl is a new participant that learns the graph from the server within its spin
+  // time; under TSan 3 s was once too short for `node list`: a few fresh tries, as a user would.
+  const auto listing = [&](const std::string& what, const std::vector<std::string>& wanted) {
+    Finished last;
+    for (int attempt = 0; attempt < 3; ++attempt) {
+      last = ddcctl(*ns, {"--spin-time", "3", what, "list"});
+      if (last.exit_code == 0 &&
+          std::all_of(wanted.begin(), wanted.end(), [&](const std::string& w) { return has_line(last.output, w); })) {
+        break;
+      }
+    }
+    return last;
+  };
+  const Finished topics = listing("topic", {"counter", "talker/transition_event"});
   EXPECT_EQ(topics.exit_code, 0) << ddc::test::describe(topics);
   EXPECT_TRUE(has_line(topics.output, "counter")) << topics.output;
   EXPECT_TRUE(has_line(topics.output, "talker/transition_event")) << topics.output;
-  const Finished nodes = ddcctl(*ns, {"--spin-time", "3", "node", "list"});
+  const Finished nodes = listing("node", {"talker"});
   EXPECT_EQ(nodes.exit_code, 0) << ddc::test::describe(nodes);
   EXPECT_TRUE(has_line(nodes.output, "talker")) << nodes.output;
 }
