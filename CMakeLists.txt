@@ -140,6 +140,13 @@ endforeach()
 install(DIRECTORY config bringup DESTINATION share/ddc)
 
 if(DDC_BUILD_TESTS)
+  # The ctest properties of a test that runs a whole stack against wall time (README.md, "Tests
+  # that take turns"): one such test at a time; in a sanitizer build, alone on the machine (an
+  # instrumented stack beside instrumented CPU-bound tests, load 17 on 2 cores, went stale).
+  set(DDC_LAUNCHED_STACK_PROPERTIES RESOURCE_LOCK launched_stack)
+  if(DDC_SANITIZE)
+    list(APPEND DDC_LAUNCHED_STACK_PROPERTIES RUN_SERIAL TRUE)
+  endif()
   foreach(component IN LISTS DDC_COMPONENTS)
     add_subdirectory(test/unit/${component})
   endforeach()

@@ -35,12 +35,10 @@ if(DDC_SANITIZE)
 else()
   set(DDC_BRINGUP_TIMEOUT 400)
 endif()
-# RESOURCE_LOCK launched_stack: tests that run a whole stack against wall time (a simulation at a
-# real-time factor, staleness and discovery bounds) take turns; two of them side by side on a
-# 2-core machine starve each other's nodes into stale-data releases that say nothing about the
-# code (README.md, "Tests that take turns").
+# DDC_LAUNCHED_STACK_PROPERTIES (top-level CMakeLists.txt): the tests that run a whole stack
+# against wall time take turns, and run alone in a sanitizer build (README.md, "Tests that take turns").
 gtest_discover_tests(test_bringup TEST_PREFIX "e2e." DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT ${DDC_BRINGUP_TIMEOUT} RESOURCE_LOCK launched_stack)
+  PROPERTIES TIMEOUT ${DDC_BRINGUP_TIMEOUT} ${DDC_LAUNCHED_STACK_PROPERTIES})
 
 # Fault injection over the launched stack (issue 15 item 2, docs/faults.md). One ctest entry per
 # fixture: the faults of a fixture share one launched stack (one process). Domains 217–219.
@@ -65,7 +63,7 @@ foreach(fixture signals kill disk)
     set(filter "DiskFull.*")
   endif()
   add_test(NAME faults.${fixture} COMMAND test_faults --gtest_filter=${filter})
-  set_tests_properties(faults.${fixture} PROPERTIES TIMEOUT 400 LABELS faults RESOURCE_LOCK launched_stack)
+  set_tests_properties(faults.${fixture} PROPERTIES TIMEOUT 400 LABELS faults ${DDC_LAUNCHED_STACK_PROPERTIES})
 endforeach()
 # The stack with DDS-Security (issue 15): bringup/sim_secure.launch.yaml with a keystore from
 # scripts/make_security.sh, intruders on joint_command, ddcctl with and without the operator
@@ -101,7 +99,7 @@ else()
 endif()
 set_tests_properties(e2e.SecureBringup.WithoutSecurityTheSameIntruderReachesTheMuscleAdapter
   e2e.SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter PROPERTIES TIMEOUT ${DDC_SECURE_TIMEOUT}
-  RESOURCE_LOCK launched_stack)
+  ${DDC_LAUNCHED_STACK_PROPERTIES})
 set_tests_properties(e2e.SecureBringup.ClosesTheLoopAndNoIntruderReachesTheMuscleAdapter PROPERTIES LABELS secure_stack)
 if(DDC_SANITIZE MATCHES "address")
   # Fast DDS 2.9.1's PKI-DH leaks a remote's certificate per repeated handshake (the file says

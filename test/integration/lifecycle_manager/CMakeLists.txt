@@ -15,8 +15,8 @@ target_compile_definitions(test_integration_lifecycle_manager PRIVATE
   DDC_TRAINER_PARAMS="${DDC_CONFIG_DIR}/trainer.yaml")
 add_dependencies(test_integration_lifecycle_manager ddc_example_talker lifecycle_manager ddcctl trainer)
 # Bond timeouts and a 10 s discovery bound against wall time: one such test at a time
-# (RESOURCE_LOCK: README.md, "Tests that take turns").
+# (DDC_LAUNCHED_STACK_PROPERTIES: README.md, "Tests that take turns").
 gtest_discover_tests(test_integration_lifecycle_manager
   TEST_PREFIX "integration.lifecycle_manager."
   DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 180 RESOURCE_LOCK launched_stack)
+  PROPERTIES TIMEOUT 180 ${DDC_LAUNCHED_STACK_PROPERTIES})

@@ -19,8 +19,8 @@ add_dependencies(test_integration_stack vehicle_can_adapter)
 if(DDC_SANITIZE)
   target_compile_definitions(test_integration_stack PRIVATE DDC_SANITIZED=1)  # RecordTrainDrive's factor
 endif()
-# One launched stack at a time (RESOURCE_LOCK: README.md, "Tests that take turns").
+# One launched stack at a time (DDC_LAUNCHED_STACK_PROPERTIES: README.md, "Tests that take turns").
 gtest_discover_tests(test_integration_stack
   TEST_PREFIX "integration.stack."
   DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 120 RESOURCE_LOCK launched_stack)
+  PROPERTIES TIMEOUT 120 ${DDC_LAUNCHED_STACK_PROPERTIES})

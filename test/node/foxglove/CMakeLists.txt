@@ -5,8 +5,8 @@ ddc_add_node_test(NAME node.foxglove_bridge
   ARGS $<TARGET_FILE:ddc_launch> ${DDC_SOURCE_DIR} ${DDC_CONFIG_DIR}/dds/udp_loopback.xml 11
   TIMEOUT 300
   LABELS e2e)
-# One launched stack at a time (README.md, "Tests that take turns").
-set_tests_properties(node.foxglove_bridge PROPERTIES RESOURCE_LOCK launched_stack)
+# One launched stack at a time (DDC_LAUNCHED_STACK_PROPERTIES: README.md, "Tests that take turns").
+set_tests_properties(node.foxglove_bridge PROPERTIES ${DDC_LAUNCHED_STACK_PROPERTIES})
 if(DDC_SANITIZE)
   # Under TSan the bridge serving two clients at factor 10 was CPU-bound (vehicle/state at 26 Hz
   # of sim time on the fast client): the test measures a slow client's effect, not the build's
