@@ -170,12 +170,11 @@ class Node {
   std::shared_ptr<Publisher<T>> create_publisher(std::string_view topic, const QosProfile& qos) {
     const std::string resolved = resolve_name(topic, name_);
     auto publisher = std::make_shared<Publisher<T>>(context_, dds_topic_name(resolved), qos, active_);
-    std::weak_ptr<Publisher<T>> weak = publisher;
     const std::lock_guard lock(publishers_mutex_);
-    std::erase_if(publisher_matches_, [](const PublisherMatches& m) { return m.alive.expired(); });
-    publisher_matches_.push_back({resolved, weak, [weak] {
+    std::erase_if(publisher_matches_, [](const PublisherMatches& m) { return !m.matched(); });
+    publisher_matches_.push_back({resolved, [weak = std::weak_ptr<Publisher<T>>(publisher)]() -> std::optional<int> {
                                     const auto p = weak.lock();
-                                    return p ? p->matched_subscriptions() : 0;
+                                    return p ? std::optional<int>(p->matched_subscriptions()) : std::nullopt;
                                   }});
     return publisher;
   }
@@ -188,7 +187,7 @@ class Node {
     const std::lock_guard lock(publishers_mutex_);
     int count = 0;
     for (const PublisherMatches& m : publisher_matches_) {
-      if (m.topic == resolved) count += m.matched();
+      if (m.topic == resolved) count += m.matched().value_or(0);
     }
     return count;
   }
@@ -287,11 +286,10 @@ class Node {
   std::shared_ptr<Timer> diagnostic_timer_;
 
   std::vector<std::shared_ptr<void>> services_;
-  /// A publisher create_publisher() made: its resolved topic, whether it lives, its matches.
+  /// A publisher create_publisher() made: its resolved topic and its matches (nullopt once gone).
   struct PublisherMatches {
     std::string topic;
-    std::weak_ptr<void> alive;
-    std::function<int()> matched;
+    std::function<std::optional<int>()> matched;
   };
   mutable std::mutex publishers_mutex_;
   std::vector<PublisherMatches> publisher_matches_;
