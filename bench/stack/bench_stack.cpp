@@ -3,7 +3,9 @@
 //
 //   BM_SensorToCommand/ddc:<0|1>/separate_process:<0|1>
 //     vehicle_can_adapter and controller, either in this process (each on its own Context, i.e.
-//     its own DomainParticipant) or as the real executables in child processes, on loopback UDP.
+//     its own DomainParticipant) or as the real executables in child processes, over loopback
+//     UDP (the containers' transport) or, with --dds=shm, shared memory (what Fast DDS's builtin
+//     transports pick between processes of one host, so ddc_launch's default).
 //     The controller runs on sim time from a `clock` this program publishes, so the benchmark,
 //     not the controller's 5 Hz phase, decides when a tick happens. Per iteration k (sim time
 //     B_{k−1} until step 4; B_k = k · 0.2 s, the control timer's k-th deadline):
@@ -46,7 +48,7 @@
 // empty: the muscle_actuator_adapter is not on this path, see below), from timestamps the nodes
 // take at each hop (ddc/core/latency_trace.hpp; the children write theirs at exit).
 //
-// Run: bench_stack [--frame_period_us=N] [--benchmark_filter=...]. Domains 190–195, one per benchmark; the CAN UDP
+// Run: bench_stack [--frame_period_us=N] [--dds=udp|shm] [--benchmark_filter=...]. Domains 190–195, one per benchmark; the CAN UDP
 // port comes from the OS.
 #include <benchmark/benchmark.h>
 
@@ -113,6 +115,21 @@ constexpr auto kFramePeriod = 20ms;
 /// --frame_period_us=N replaces kFramePeriod (e.g. 1000 to see how much of each hop is the
 /// wake-up of threads and CPUs that sat idle for 20 ms).
 std::chrono::microseconds g_frame_period = kFramePeriod;
+/// --dds=udp|shm: the DDS transport between the processes. udp (default) is loopback UDPv4
+/// only, the transport of the containers (each has its own /dev/shm); shm is shared memory only,
+/// what Fast DDS's builtin transports pick between processes of one host (ddc_launch's default).
+core::Transport g_dds = core::Transport::UdpLoopback;
+const char* dds_name() { return g_dds == core::Transport::Shm ? "shm" : "udp"; }
+/// The profiles file that gives the children g_dds.
+std::string dds_profiles_file() {
+  return std::string(DDC_CONFIG_DIR) + (g_dds == core::Transport::Shm ? "/dds/shm.xml" : "/dds/udp_loopback.xml");
+}
+/// Context options for domain @p domain on g_dds (this program's endpoints, in-process nodes).
+core::ContextOptions dds_context(int domain, const char* name) {
+  core::ContextOptions o = ddc::bench::loopback(domain, name);
+  o.transport = g_dds;
+  return o;
+}
 /// The control period of config/controller.yaml (control_rate_hz 5). A sim timer created at
 /// sim time 0 has its deadlines at its multiples, and both nodes are activated before the
 /// first `clock`, so B_k = k · kTickNs.
@@ -143,7 +160,6 @@ double load_average_1m() {
 }
 
 using ddc::bench::free_udp_port;
-using ddc::bench::loopback;
 
 /// Median and 99th percentile of @p values (0 for none).
 struct Percentiles {
@@ -342,7 +358,7 @@ class Stack {
     if (o.separate) {
       const std::map<std::string, std::string> env = {
           {"ROS_DOMAIN_ID", std::to_string(o.domain)},
-          {"FASTRTPS_DEFAULT_PROFILES_FILE", config("dds/udp_loopback.xml")}};
+          {"FASTRTPS_DEFAULT_PROFILES_FILE", dds_profiles_file()}};
       auto with_activate = [](std::vector<std::string> a) {
         a.push_back("--activate");
         return a;
@@ -356,10 +372,10 @@ class Stack {
       return;
     }
     adapter_ = core::make_node<ddc::vehicle_can_adapter::VehicleCanAdapterNode>(
-        core::Context::create(loopback(o.domain, "vehicle_can_adapter")),
+        core::Context::create(dds_context(o.domain, "vehicle_can_adapter")),
         core::NodeOptions{"vehicle_can_adapter", overrides_of(adapter_arguments(o), "vehicle_can_adapter")});
     controller_ = core::make_node<ddc::controller::ControllerNode>(
-        core::Context::create(loopback(o.domain, "controller")),
+        core::Context::create(dds_context(o.domain, "controller")),
         core::NodeOptions{"controller", overrides_of(controller_arguments(o), "controller")});
     for (core::Node* node : {static_cast<core::Node*>(adapter_.get()), static_cast<core::Node*>(controller_.get())}) {
       for (const core::Transition t : {core::Transition::Configure, core::Transition::Activate}) {
@@ -397,11 +413,11 @@ class Stack {
   /// ddc_container, then both nodes loaded with the executables' arguments and activated.
   void start_container(const StackOptions& o) {
     const std::map<std::string, std::string> env = {{"ROS_DOMAIN_ID", std::to_string(o.domain)},
-                                                    {"FASTRTPS_DEFAULT_PROFILES_FILE", config("dds/udp_loopback.xml")}};
+                                                    {"FASTRTPS_DEFAULT_PROFILES_FILE", dds_profiles_file()}};
     container_process_ = std::make_unique<ChildProcess>(DDC_CONTAINER_PATH, std::vector<std::string>{"--name", "bench_container"},
                                                         with_trace(env, o, "ddc_container"),
                                                         (o.work_dir / "ddc_container.log").string());
-    const auto loader = core::Context::create(loopback(o.domain, "bench_loader"));
+    const auto loader = core::Context::create(dds_context(o.domain, "bench_loader"));
     core::Client<ddc_srvs::srv::LoadNode_Request, ddc_srvs::srv::LoadNode_Response> client(
         loader, "bench_container/_container/load_node");
     const auto load = [&](const std::string& plugin, const std::string& name, const std::vector<std::string>& arguments) {
@@ -502,7 +518,7 @@ struct Tick {
 class Driver {
  public:
   Driver(int domain, std::uint16_t can_port)
-      : context_(core::Context::create(loopback(domain, "bench_stack"))),
+      : context_(core::Context::create(dds_context(domain, "bench_stack"))),
         clock_(context_, core::dds_topic_name("clock"), core::qos::kClock),
         joint_(context_, core::dds_topic_name("musashi/joint_state"), core::qos::kSensor),
         states_(context_, "vehicle/state", core::qos::kSensor.with_depth(100)),
@@ -888,13 +904,20 @@ int main(int argc, char** argv) {
         return 1;
       }
       g_frame_period = std::chrono::microseconds(us);
+    } else if (std::strncmp(argv[i], "--dds=", 6) == 0) {
+      const std::string name = argv[i] + 6;
+      if (name != "udp" && name != "shm") {
+        std::fprintf(stderr, "bench_stack: %s: expected --dds=udp or --dds=shm\n", argv[i]);
+        return 1;
+      }
+      g_dds = name == "shm" ? core::Transport::Shm : core::Transport::UdpLoopback;
     } else {
       args.push_back(argv[i]);
     }
   }
   argc = static_cast<int>(args.size());
   argv = args.data();
-  std::printf("frame period %lld µs\n", static_cast<long long>(g_frame_period.count()));
+  std::printf("frame period %lld µs, DDS transport %s\n", static_cast<long long>(g_frame_period.count()), dds_name());
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
