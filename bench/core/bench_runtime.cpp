@@ -15,6 +15,18 @@
 // Counters: median_us and p99_us of the round-trip time; the reported time is the mean. At the
 // end: per transport and pattern the median over rounds of each variant's median, and of its
 // ratio to bare in the same round.
+//
+//   --round_trips=N   round trips per benchmark (default 5000)
+//   --gap_us=N        each round trip starts N µs after the last one ended (default 0: back to
+//                     back). --gap_us=20000 --round_trips=500 is a 50 Hz stream: the threads and
+//                     CPUs sit idle between samples, as in the running stack.
+// In a DDC_LATENCY_TRACE build (build-trace) every pub/sub benchmark also prints where its round
+// trip goes, from timestamps both processes take (steady clock, shared across processes; medians
+// and p99 over the round trips): the ping's write() call; ping written -> the echo's DDS thread
+// has it; the echo's hand-off (that DDS thread posts the sample, the executor runs the callback;
+// 0 for bare and inline, which call back on the DDS thread); echo callback -> the ping side's
+// DDS thread has the pong (the pong's write and its DDS hop); the ping side's hand-off; ping
+// callback -> the measuring thread is awake.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -23,6 +35,7 @@
 #include <map>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <string>
@@ -38,6 +51,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "ddc/core/latency_trace.hpp"
 #include "ddc/core/runtime/node.hpp"
 
 namespace {
@@ -53,6 +67,71 @@ constexpr auto kMatchTimeout = 10s;  // discovery outliers of ~3 s happen (notes
 constexpr auto kReplyTimeout = 1s;
 constexpr int kWarmup = 200;
 constexpr int kRoundTrips = 5000;
+/// --round_trips, --gap_us (see the file comment).
+int g_round_trips = kRoundTrips;
+std::chrono::microseconds g_gap{0};
+
+#if DDC_LATENCY_TRACE
+constexpr bool kStages = true;
+#else
+constexpr bool kStages = false;
+#endif
+
+/// Per round trip (keyed by the ping's count), the times one process took, steady-clock ns;
+/// what each of a, b, c means depends on the side (see where add() is called). Written to a file
+/// by the peer at exit and read back by the measuring side.
+class StageLog {
+ public:
+  struct Row {
+    std::uint64_t count = 0;
+    std::int64_t a = 0, b = 0, c = 0;
+  };
+  void add(std::uint64_t count, std::int64_t a, std::int64_t b, std::int64_t c) {
+    if (!kStages) return;
+    std::lock_guard lock(mutex_);
+    rows_.push_back({count, a, b, c});
+  }
+  std::map<std::uint64_t, Row> by_count() {
+    std::lock_guard lock(mutex_);
+    std::map<std::uint64_t, Row> out;
+    for (const Row& r : rows_) out.emplace(r.count, r);
+    return out;
+  }
+  void clear() {
+    std::lock_guard lock(mutex_);
+    rows_.clear();
+  }
+  void write(const std::string& path) {
+    std::ofstream out(path + ".tmp", std::ios::trunc);
+    std::lock_guard lock(mutex_);
+    for (const Row& r : rows_) out << r.count << ' ' << r.a << ' ' << r.b << ' ' << r.c << '\n';
+    out.close();
+    std::rename((path + ".tmp").c_str(), path.c_str());
+  }
+  /// The rows of a file write() wrote (none when it is missing).
+  static std::map<std::uint64_t, Row> read(const std::string& path) {
+    std::map<std::uint64_t, Row> out;
+    std::ifstream in(path);
+    Row r;
+    while (in >> r.count >> r.a >> r.b >> r.c) out.emplace(r.count, r);
+    return out;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<Row> rows_;
+};
+/// The echo side (a: its DDS thread handed the ping over, b: the callback starts) and the ping
+/// side (a: the pong handed over, b: the callback starts; and the measuring thread's a: before
+/// write(), b: after it, c: awake with the pong).
+StageLog g_echo_stages, g_pong_stages, g_main_stages;
+
+std::int64_t steady_now_ns() { return core::trace::now_ns(); }
+/// When a DDS thread handed the running callback over (the callback's own start when none did).
+std::int64_t handed_over_or(std::int64_t now) {
+  const std::int64_t at = core::trace::handed_over_ns();
+  return at != 0 ? at : now;
+}
 // The runtime's command QoS (reliable, volatile, keep-last 10) is used by both implementations.
 constexpr core::QosProfile kQos = core::qos::kCommand;
 
@@ -169,7 +248,13 @@ class EchoNode : public core::Node {
   }
   CallbackReturn on_activate(State) override {
     pong_ = create_publisher<Ping>("bench/pong", kQos);
-    ping_ = create_subscription<Ping>("bench/ping", kQos, [this](const Ping& p) { pong_->publish(p); }, dispatch_);
+    ping_ = create_subscription<Ping>("bench/ping", kQos, [this](const Ping& p) {
+      if (kStages) {
+        const std::int64_t now = steady_now_ns();
+        g_echo_stages.add(p.count(), handed_over_or(now), now, 0);
+      }
+      pong_->publish(p);
+    }, dispatch_);
     echo_ = create_service<Request, Reply>("bench/echo", [](const Request&) { return Reply(); }, dispatch_);
     return CallbackReturn::Success;
   }
@@ -183,7 +268,8 @@ class EchoNode : public core::Node {
 
 volatile std::sig_atomic_t g_stop = 0;
 
-int run_peer(const std::string& mode, core::Transport transport, int domain) {
+/// @p stages_file: where the echo's stage times go at exit (a DDC_LATENCY_TRACE build).
+int run_peer(const std::string& mode, core::Transport transport, int domain, const std::string& stages_file) {
   std::signal(SIGTERM, [](int) { g_stop = 1; });
   prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (mode != "bare") {
@@ -194,11 +280,18 @@ int run_peer(const std::string& mode, core::Transport transport, int domain) {
     node->trigger(core::Transition::Configure);
     node->trigger(core::Transition::Activate);
     while (!g_stop) std::this_thread::sleep_for(10ms);
+    if (kStages) g_echo_stages.write(stages_file);  // the measuring side sends no more pings
     return 0;
   }
   BareParticipant p(transport, domain);
   fdds::DataWriter* pong = p.writer(p.topic("rt/bench/pong", fdds::TypeSupport(new ddc_msgs::msg::CounterPubSubType())));
-  TakeListener<Ping> ping_listener([&](const Ping& m) { pong->write(const_cast<Ping*>(&m)); });
+  TakeListener<Ping> ping_listener([&](const Ping& m) {
+    if (kStages) {
+      const std::int64_t now = steady_now_ns();
+      g_echo_stages.add(m.count(), now, now, 0);
+    }
+    pong->write(const_cast<Ping*>(&m));
+  });
   p.reader(p.topic("rt/bench/ping", fdds::TypeSupport(new ddc_msgs::msg::CounterPubSubType())), &ping_listener);
   fdds::DataWriter* reply = p.writer(p.topic("rr/bench/echoReply", fdds::TypeSupport(new ddc_srvs::srv::GetState_ResponsePubSubType())));
   TakeListener<Request> request_listener([&](const Request& r) {
@@ -209,33 +302,46 @@ int run_peer(const std::string& mode, core::Transport transport, int domain) {
   p.reader(p.topic("rq/bench/echoRequest", fdds::TypeSupport(new ddc_srvs::srv::GetState_RequestPubSubType())),
            &request_listener);
   while (!g_stop) std::this_thread::sleep_for(10ms);
+  if (kStages) g_echo_stages.write(stages_file);  // the measuring side sends no more pings
   return 0;
 }
 
 /// The echo peer process of one benchmark.
 class Peer {
  public:
-  Peer(const std::string& mode, core::Transport transport, int domain) {
+  Peer(const std::string& mode, core::Transport transport, int domain)
+      : stages_file_("/tmp/bench_runtime_stages_" + std::to_string(getpid()) + "_" + std::to_string(domain)) {
+    const std::string d = std::to_string(domain);
     pid_ = fork();
     if (pid_ == 0) {
-      const std::string d = std::to_string(domain);
       execl("/proc/self/exe", "bench_runtime", "--peer", mode.c_str(), transport_name(transport), d.c_str(),
-            static_cast<char*>(nullptr));
+            stages_file_.c_str(), static_cast<char*>(nullptr));
       _exit(127);
     }
   }
-  ~Peer() {
+  ~Peer() { stop(); }
+  void stop() {
+    if (pid_ <= 0) return;
     kill(pid_, SIGTERM);
     waitpid(pid_, nullptr, 0);
+    pid_ = -1;
+  }
+  /// The echo's stage times (after stop(); a DDC_LATENCY_TRACE build), the file removed.
+  std::map<std::uint64_t, StageLog::Row> stages() {
+    auto rows = StageLog::read(stages_file_);
+    std::remove(stages_file_.c_str());
+    return rows;
   }
 
  private:
+  std::string stages_file_;
   pid_t pid_ = -1;
 };
 
 // --- the measuring side --------------------------------------------------------------------------
 
-/// Round-trip times of kRoundTrips calls of @p round_trip (after kWarmup), reported as counters.
+/// Round-trip times of g_round_trips calls of @p round_trip (after kWarmup, each g_gap after the
+/// last), reported as counters.
 template <class F>
 void measure(benchmark::State& state, F&& round_trip) {
   // A peer writer may match a moment after ours did, so a first echo can be lost: allow a few.
@@ -247,8 +353,12 @@ void measure(benchmark::State& state, F&& round_trip) {
     }
   }
   std::vector<double> rtt_us;
-  rtt_us.reserve(kRoundTrips);
+  rtt_us.reserve(static_cast<std::size_t>(g_round_trips));
+  g_echo_stages.clear();
+  g_pong_stages.clear();
+  g_main_stages.clear();
   for (auto _ : state) {
+    if (g_gap.count() > 0) std::this_thread::sleep_for(g_gap);
     const auto t0 = std::chrono::steady_clock::now();
     if (!round_trip()) {
       state.SkipWithError("no echo within 1 s");
@@ -298,8 +408,13 @@ class PingNode : public core::Node {
       : Node(std::move(c), std::move(o)) {
     if (!spin) executor().set_idle_spin(std::chrono::nanoseconds(0));
     ping_ = create_publisher<Ping>("bench/ping", kQos);
-    pong_ = create_subscription<Ping>("bench/pong", kQos, [mailbox](const Ping& p) { mailbox->put(p.count()); },
-                                      dispatch);
+    pong_ = create_subscription<Ping>("bench/pong", kQos, [mailbox](const Ping& p) {
+      if (kStages) {
+        const std::int64_t now = steady_now_ns();
+        g_pong_stages.add(p.count(), handed_over_or(now), now, 0);
+      }
+      mailbox->put(p.count());
+    }, dispatch);
   }
   std::shared_ptr<core::Publisher<Ping>> ping_;
   std::shared_ptr<core::Subscription<Ping>> pong_;
@@ -318,6 +433,59 @@ const char* variant_name(Variant v) {
 }
 core::Dispatch dispatch_of(Variant v) { return v == Variant::Inline ? core::Dispatch::InlineWhenIdle : core::Dispatch::Executor; }
 
+/// One ping → pong: writes @p ping with @p count, waits for the pong; files the measuring side's
+/// stage times.
+template <class Write>
+bool ping_round_trip(Ping& ping, std::uint64_t count, Write write, Mailbox& mailbox) {
+  ping.count(count);
+  const std::int64_t before = kStages ? steady_now_ns() : 0;
+  write();
+  const std::int64_t after = kStages ? steady_now_ns() : 0;
+  const bool ok = mailbox.wait_for(count);
+  if (kStages) g_main_stages.add(count, before, after, steady_now_ns());
+  return ok;
+}
+
+/// The stage table of the file comment, for the round trips both sides recorded.
+void print_stages(const std::string& label, const std::map<std::uint64_t, StageLog::Row>& echo) {
+  if (!kStages) return;
+  const auto main = g_main_stages.by_count();
+  const auto pong = g_pong_stages.by_count();
+  struct Stage {
+    const char* label;
+    std::vector<double> us;
+  };
+  std::vector<Stage> stages = {{"ping write() call", {}},
+                               {"ping written -> echo's DDS thread has it", {}},
+                               {"echo hand-off to its executor", {}},
+                               {"echo callback -> ping side's DDS thread has the pong", {}},
+                               {"ping side's hand-off to its executor", {}},
+                               {"ping callback -> measuring thread awake", {}},
+                               {"round trip", {}}};
+  for (const auto& [count, m] : main) {
+    const auto e = echo.find(count);
+    const auto p = pong.find(count);
+    if (e == echo.end() || p == pong.end()) continue;
+    const std::int64_t t[] = {m.a, m.b, e->second.a, e->second.b, p->second.a, p->second.b, m.c};
+    const auto us = [](std::int64_t from, std::int64_t to) { return static_cast<double>(to - from) * 1e-3; };
+    stages[0].us.push_back(us(t[0], t[1]));
+    stages[1].us.push_back(us(t[0], t[2]));
+    stages[2].us.push_back(us(t[2], t[3]));
+    stages[3].us.push_back(us(t[3], t[4]));
+    stages[4].us.push_back(us(t[4], t[5]));
+    stages[5].us.push_back(us(t[5], t[6]));
+    stages[6].us.push_back(us(t[0], t[6]));
+  }
+  std::printf("  stages of %s pub/sub (%zu round trips; µs, median / p99)\n", label.c_str(), stages[6].us.size());
+  for (Stage& st : stages) {
+    if (st.us.empty()) continue;
+    std::sort(st.us.begin(), st.us.end());
+    std::printf("    %-54s %8.1f %8.1f\n", st.label, st.us[st.us.size() / 2],
+                st.us[std::min(st.us.size() - 1, st.us.size() * 99 / 100)]);
+  }
+  std::fflush(stdout);
+}
+
 void BM_RuntimePubSub(benchmark::State& state, core::Transport transport, Variant variant) {
   const int domain = next_domain();
   Peer peer(variant_name(variant), transport, domain);
@@ -334,11 +502,10 @@ void BM_RuntimePubSub(benchmark::State& state, core::Transport transport, Varian
   }
   Ping ping;
   std::uint64_t count = 0;
-  measure(state, [&] {
-    ping.count(++count);
-    node->ping_->publish(ping);
-    return mailbox.wait_for(count);
-  });
+  measure(state, [&] { return ping_round_trip(ping, ++count, [&] { node->ping_->publish(ping); }, mailbox); });
+  node.reset();
+  peer.stop();
+  print_stages(std::string(transport_name(transport)) + " " + variant_name(variant), peer.stages());
 }
 
 void BM_RuntimeRequestReply(benchmark::State& state, core::Transport transport, Variant variant) {
@@ -368,7 +535,13 @@ void BM_BarePubSub(benchmark::State& state, core::Transport transport) {
   MatchListener ping_match;
   fdds::DataWriter* ping_writer =
       p.writer(p.topic("rt/bench/ping", fdds::TypeSupport(new ddc_msgs::msg::CounterPubSubType())), &ping_match);
-  TakeListener<Ping> pong_listener([&](const Ping& m) { mailbox.put(m.count()); });
+  TakeListener<Ping> pong_listener([&](const Ping& m) {
+    if (kStages) {
+      const std::int64_t now = steady_now_ns();
+      g_pong_stages.add(m.count(), now, now, 0);
+    }
+    mailbox.put(m.count());
+  });
   p.reader(p.topic("rt/bench/pong", fdds::TypeSupport(new ddc_msgs::msg::CounterPubSubType())), &pong_listener);
   if (!wait_for([&] { return ping_match.matched > 0 && pong_listener.matched > 0; }, kMatchTimeout)) {
     state.SkipWithError("peer not matched within 10 s");
@@ -376,11 +549,9 @@ void BM_BarePubSub(benchmark::State& state, core::Transport transport) {
   }
   Ping ping;
   std::uint64_t count = 0;
-  measure(state, [&] {
-    ping.count(++count);
-    ping_writer->write(&ping);
-    return mailbox.wait_for(count);
-  });
+  measure(state, [&] { return ping_round_trip(ping, ++count, [&] { ping_writer->write(&ping); }, mailbox); });
+  peer.stop();
+  print_stages(std::string(transport_name(transport)) + " bare", peer.stages());
 }
 
 void BM_BareRequestReply(benchmark::State& state, core::Transport transport) {
@@ -423,6 +594,70 @@ void BM_NodeCreation(benchmark::State& state) {
   state.counters["max_ms"] = *std::max_element(ms.begin(), ms.end());
 }
 BENCHMARK(BM_NodeCreation)->Iterations(10)->UseManualTime()->Unit(benchmark::kMillisecond);
+
+/// The floor under every hand-off from a DDS thread to a node's executor, without DDS: one
+/// thread wakes another, which was asleep, on this machine. Per iteration the benchmark thread
+/// sleeps 1 ms (the other thread falls asleep), takes the time, and wakes the other thread,
+/// which takes the time again; the counters are the median and p99 of that delay.
+///   /condvar   a std::condition_variable (the kernel's futex wake-up and one context switch)
+///   /executor  Executor::post() to an executor without its idle spin (what a node's
+///              subscription pays when its executor sleeps)
+void BM_ThreadHandOff(benchmark::State& state, bool executor) {
+  std::vector<double> us;
+  us.reserve(2000);
+  std::mutex mutex;
+  std::condition_variable woken;
+  std::int64_t posted = 0, seen = 0;
+  core::Executor runner("bench_handoff");
+  runner.set_idle_spin(std::chrono::nanoseconds(0));
+  std::thread waiter;
+  bool stop = false;
+  if (executor) {
+    runner.start();
+  } else {
+    waiter = std::thread([&] {
+      std::unique_lock lock(mutex);
+      for (;;) {
+        woken.wait(lock, [&] { return stop || posted != seen; });
+        if (stop) return;
+        seen = posted;
+        const std::int64_t now = steady_now_ns();
+        us.push_back(static_cast<double>(now - posted) * 1e-3);
+      }
+    });
+  }
+  for (auto _ : state) {
+    std::this_thread::sleep_for(1ms);
+    const std::int64_t at = steady_now_ns();
+    if (executor) {
+      runner.post([&us, at] { us.push_back(static_cast<double>(steady_now_ns() - at) * 1e-3); });
+    } else {
+      {
+        std::lock_guard lock(mutex);
+        posted = at;
+      }
+      woken.notify_one();
+    }
+    state.SetIterationTime(1e-3);
+  }
+  if (executor) {
+    runner.run_sync([] {}, 1s);  // the last task has run
+    runner.stop();
+  } else {
+    {
+      std::lock_guard lock(mutex);
+      stop = true;
+    }
+    woken.notify_one();
+    waiter.join();
+  }
+  std::sort(us.begin(), us.end());
+  if (us.empty()) return;
+  state.counters["median_us"] = us[us.size() / 2];
+  state.counters["p99_us"] = us[std::min(us.size() - 1, us.size() * 99 / 100)];
+}
+BENCHMARK_CAPTURE(BM_ThreadHandOff, condvar, false)->Iterations(2000)->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ThreadHandOff, executor, true)->Iterations(2000)->UseManualTime()->Unit(benchmark::kMicrosecond);
 
 /// Per "transport pattern variant": the median of each round, in run order.
 std::map<std::string, std::vector<double>>& medians() {
@@ -494,7 +729,7 @@ void register_benchmarks(int rounds) {
                 request_reply ? BM_RuntimeRequestReply(s, transport, variant) : BM_RuntimePubSub(s, transport, variant);
               }
             });
-          })->Iterations(kRoundTrips)->UseManualTime()->Unit(benchmark::kMicrosecond);
+          })->Iterations(g_round_trips)->UseManualTime()->Unit(benchmark::kMicrosecond);
         }
       }
     }
@@ -504,19 +739,31 @@ void register_benchmarks(int rounds) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc == 5 && std::strcmp(argv[1], "--peer") == 0) {
+  if (argc == 6 && std::strcmp(argv[1], "--peer") == 0) {
     const core::Transport transport = std::strcmp(argv[3], "shm") == 0 ? core::Transport::Shm : core::Transport::UdpLoopback;
-    return run_peer(argv[2], transport, std::atoi(argv[4]));
+    return run_peer(argv[2], transport, std::atoi(argv[4]), argv[5]);
   }
   int rounds = 3;
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {
-    if (std::strncmp(argv[i], "--rounds=", 9) == 0) {
-      rounds = std::atoi(argv[i] + 9);
-      if (rounds < 1 || rounds > 100) {
-        std::fprintf(stderr, "bench_runtime: --rounds=%s: must be 1..100\n", argv[i] + 9);
-        return 2;
+    const auto whole = [&](const char* flag, long low, long high, long& out) {
+      const std::size_t n = std::strlen(flag);
+      if (std::strncmp(argv[i], flag, n) != 0) return false;
+      char* end = nullptr;
+      out = std::strtol(argv[i] + n, &end, 10);
+      if (end == argv[i] + n || *end != '\0' || out < low || out > high) {
+        std::fprintf(stderr, "bench_runtime: %s: expected a whole number in [%ld, %ld]\n", argv[i], low, high);
+        std::exit(2);
       }
+      return true;
+    };
+    long value = 0;
+    if (whole("--rounds=", 1, 100, value)) {
+      rounds = static_cast<int>(value);
+    } else if (whole("--round_trips=", 10, 1'000'000, value)) {
+      g_round_trips = static_cast<int>(value);
+    } else if (whole("--gap_us=", 0, 1'000'000, value)) {
+      g_gap = std::chrono::microseconds(value);
     } else {
       args.push_back(argv[i]);
     }

@@ -3,7 +3,8 @@
 // sample reaches the callback once, in the reader's order, on the executor thread; the queue
 // keeps the newest `depth` samples and counts the rest; a throwing callback loses none of the
 // samples after it; InlineWhenIdle keeps the order when some samples were queued; without an
-// executor concurrent notifications never overlap. No test asserts a time.
+// executor concurrent notifications never overlap; the hand-over time a DDC_LATENCY_TRACE build
+// gives the callback (bench_runtime's stages). No test asserts a duration.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "eventually.hpp"
+#include "ddc/core/latency_trace.hpp"
 #include "ddc/core/runtime/dispatch.hpp"
 
 namespace {
@@ -157,6 +159,41 @@ TEST(SampleDispatcher, TheQueueKeepsTheNewestDepthSamplesWhileTheExecutorIsBusy)
   ASSERT_TRUE(eventually([&] { return sink.count() == 3; }));
   EXPECT_EQ(sink.values(), (std::vector<int>{7, 8, 9}));
   EXPECT_EQ(dispatcher->dropped(), 7U);
+}
+
+TEST(SampleDispatcher, ACallbackSeesWhenTheListenerHandedItOverInATraceBuildOnly) {
+  core::Executor executor("test_dispatch");
+  executor.start();
+  FakeReader reader;
+  std::mutex mutex;
+  std::vector<std::pair<std::int64_t, std::int64_t>> handed_and_called;  // per callback
+  auto dispatcher = make_dispatcher(
+      reader,
+      [&](const int&) {
+        const std::int64_t called = core::trace::now_ns();
+        std::lock_guard lock(mutex);
+        handed_and_called.emplace_back(core::trace::handed_over_ns(), called);
+      },
+      &executor, core::Dispatch::Executor, 10);
+  Gate gate;
+  gate.hold(executor);  // the sample waits in the queue: the hand-over precedes the callback
+  const std::int64_t before = core::trace::now_ns();
+  reader.write(1);
+  dispatcher->on_data();
+  gate.release();
+  ASSERT_TRUE(eventually([&] {
+    std::lock_guard lock(mutex);
+    return handed_and_called.size() == 1;
+  }));
+  const auto [handed, called] = handed_and_called.front();
+#if DDC_LATENCY_TRACE
+  EXPECT_GE(handed, before) << "the hand-over time predates the notification";
+  EXPECT_LE(handed, called) << "the hand-over time is after the callback started";
+#else
+  (void)before;
+  (void)called;
+  EXPECT_EQ(handed, 0) << "a release build must not take hand-over times";
+#endif
 }
 
 TEST(SampleDispatcher, AThrowingCallbackLosesNoSampleAfterIt) {

@@ -62,6 +62,11 @@ std::int64_t steady_from_realtime_ns(std::int64_t realtime_ns) {
   return realtime_ns - (real - steady);
 }
 
+std::int64_t& handed_over_ns() {
+  thread_local std::int64_t at = 0;
+  return at;
+}
+
 void record(Hop hop, std::int64_t key, std::int64_t at_ns) {
   Store& s = store();
   const std::size_t i = s.next.fetch_add(1, std::memory_order_relaxed);

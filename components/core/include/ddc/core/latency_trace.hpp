@@ -46,6 +46,13 @@ std::int64_t now_ns();
 /// the µs or so between the two clock reads).
 std::int64_t steady_from_realtime_ns(std::int64_t realtime_ns);
 
+/// On a thread running a subscription callback that a DDS thread handed to the executor
+/// (detail::SampleDispatcher with Dispatch::Executor): when that DDS thread posted it, in
+/// steady_clock ns; the time the callback was called when it runs where the data arrived
+/// (inline, or without an executor). Set only in a DDC_LATENCY_TRACE build (else always 0): how
+/// bench_runtime splits a round trip into the DDS hop and the hand-off.
+std::int64_t& handed_over_ns();
+
 /// Files a record (any thread, lock-free); records beyond the capacity (65536) are dropped.
 void record(Hop hop, std::int64_t key, std::int64_t at_ns);
 /// The records of this process so far, in filing order.

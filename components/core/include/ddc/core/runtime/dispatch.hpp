@@ -13,6 +13,7 @@
 #include <mutex>
 #include <utility>
 
+#include "ddc/core/latency_trace.hpp"
 #include "ddc/core/runtime/executor.hpp"
 
 namespace ddc::core {
@@ -73,6 +74,9 @@ class SampleDispatcher : public std::enable_shared_from_this<SampleDispatcher<Sa
       return;
     }
     if (dispatch_ == Dispatch::InlineWhenIdle && executor_->try_run_inline([this] {
+#if DDC_LATENCY_TRACE
+          trace::handed_over_ns() = trace::now_ns();
+#endif
           run_queued();
           exclusively([this] { take_and_call(); });
         })) {
@@ -108,7 +112,12 @@ class SampleDispatcher : public std::enable_shared_from_this<SampleDispatcher<Sa
 
   void take_and_call() {
     Sample sample;
-    while (take_(sample)) callback_(sample);
+    while (take_(sample)) {
+#if DDC_LATENCY_TRACE
+      trace::handed_over_ns() = trace::now_ns();
+#endif
+      callback_(sample);
+    }
   }
 
   void take_into_queue() {
@@ -125,9 +134,16 @@ class SampleDispatcher : public std::enable_shared_from_this<SampleDispatcher<Sa
       }
     }
     if (!any || scheduled_.exchange(true, std::memory_order_acq_rel)) return;
+#if DDC_LATENCY_TRACE
+    executor_->post([weak = this->weak_from_this(), posted = trace::now_ns()] {
+      trace::handed_over_ns() = posted;
+      if (auto self = weak.lock()) self->run_queued();
+    });
+#else
     executor_->post([weak = this->weak_from_this()] {
       if (auto self = weak.lock()) self->run_queued();
     });
+#endif
   }
 
   /// On the executor (its thread, or a DDS thread inside try_run_inline()).
