@@ -1,6 +1,6 @@
 // The executor on its own (no DDS): one callback at a time whatever thread posts or runs
 // inline, posting order kept, work posted while the thread spins or sleeps is run, the idle
-// spin's settings. No test asserts a time.
+// spin's settings; a thread confined to one CPU never spins. No test asserts a time.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -8,6 +8,8 @@
 #include <mutex>
 #include <thread>
 #include <vector>
+
+#include <sched.h>
 
 #include "eventually.hpp"
 #include "ddc/core/runtime/executor.hpp"
@@ -123,6 +125,70 @@ TEST(RuntimeExecutor, StopReturnsWhileTheThreadSpins) {
   ASSERT_TRUE(eventually([&] { return ran.load(); }));
   executor.stop();  // would hang for good if the spin ignored stop (the test's timeout says so)
   EXPECT_FALSE(executor.running());
+}
+
+/// The CPUs the calling thread may run on.
+cpu_set_t allowed_cpus() {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  EXPECT_EQ(sched_getaffinity(0, sizeof allowed, &allowed), 0);
+  return allowed;
+}
+
+/// One CPU of @p allowed.
+cpu_set_t one_of(const cpu_set_t& allowed) {
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+    if (CPU_ISSET(cpu, &allowed)) {
+      CPU_SET(cpu, &one);
+      break;
+    }
+  }
+  return one;
+}
+
+TEST(RuntimeExecutor, AThreadThatMayRunOnOneCpuOnlyNeverSpins) {
+  const cpu_set_t allowed = allowed_cpus();
+  if (CPU_COUNT(&allowed) < 2) GTEST_SKIP() << "this process may run on one CPU only";
+  {
+    core::Executor executor("test_exec");
+    executor.start();
+    ASSERT_TRUE(executor.run_sync([] {}, 5s));
+    EXPECT_TRUE(executor.may_spin()) << "the thread may run on " << CPU_COUNT(&allowed) << " CPUs";
+  }
+  // Started from a thread pinned to one CPU: the executor thread inherits that affinity.
+  std::thread pinned([&] {
+    const cpu_set_t one = one_of(allowed);
+    ASSERT_EQ(sched_setaffinity(0, sizeof one, &one), 0);
+    core::Executor executor("test_exec");
+    executor.start();
+    ASSERT_TRUE(executor.run_sync([] {}, 5s));
+    EXPECT_FALSE(executor.may_spin()) << "pinned to one CPU, the thread would spin";
+    EXPECT_EQ(executor.idle_spin(), std::chrono::nanoseconds(core::Executor::kDefaultIdleSpin))
+        << "the setting itself is unchanged";
+  });
+  pinned.join();
+  // Pinned after it started (taskset on a running process): seen while work arrives densely.
+  core::Executor executor("test_exec");
+  executor.start();
+  ASSERT_TRUE(executor.run_sync(
+      [&] {
+        const cpu_set_t one = one_of(allowed);
+        ASSERT_EQ(sched_setaffinity(0, sizeof one, &one), 0);
+      },
+      5s));
+  std::atomic<int> runs{0};
+  EXPECT_TRUE(eventually(
+      [&] {
+        for (int i = 0; i < 100; ++i) {
+          executor.post([&runs] { runs.fetch_add(1); });
+          std::this_thread::sleep_for(50us);  // dense: each idle gap far below the 200 µs spin
+        }
+        return !executor.may_spin();
+      },
+      30s))
+      << "the executor thread, pinned to one CPU, still spins after " << runs.load() << " tasks";
 }
 
 TEST(RuntimeExecutor, IdleSpinSettingsAreChecked) {

@@ -56,6 +56,15 @@ std::int64_t default_idle_spin_ns() {
   return us * 1000;
 }
 
+/// True when the calling thread may run on more than one CPU (also when its affinity cannot be
+/// read).
+bool several_cpus_allowed() {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) return true;
+  return CPU_COUNT(&allowed) > 1;
+}
+
 std::int64_t next_deadline(std::int64_t deadline, std::int64_t period, std::int64_t now) {
   deadline += period;
   if (deadline <= now) deadline += ((now - deadline) / period + 1) * period;
@@ -273,6 +282,8 @@ void Executor::run() {
   // Bit i: the i-th last idle gap was no longer than the idle spin. Starts "dense", so the
   // first exchange after start spins; kSpinHistory long gaps in a row stop the spinning.
   unsigned short_gaps = kHistoryMask;
+  may_spin_.store(several_cpus_allowed(), std::memory_order_relaxed);
+  SteadyTime affinity_read = std::chrono::steady_clock::now();
   auto ready = [this] { return stop_ || timers_changed_ || !tasks_.empty(); };
   for (;;) {
     const SteadyTime next_timer = fire_wall_timers();
@@ -282,7 +293,12 @@ void Executor::run() {
       if (!ready()) {
         const SteadyTime idle_since = std::chrono::steady_clock::now();
         const std::chrono::nanoseconds spin(idle_spin_ns_.load(std::memory_order_relaxed));
-        if (spin.count() > 0 && (short_gaps & kHistoryMask) != 0) {
+        const bool dense = spin.count() > 0 && (short_gaps & kHistoryMask) != 0;
+        if (dense && idle_since - affinity_read > std::chrono::seconds(1)) {
+          may_spin_.store(several_cpus_allowed(), std::memory_order_relaxed);
+          affinity_read = idle_since;
+        }
+        if (dense && may_spin_.load(std::memory_order_relaxed)) {
           const std::uint64_t seen = posts_.load(std::memory_order_relaxed);
           lock.unlock();
           spin_until(std::min(next_timer, idle_since + spin), seen);

@@ -18,7 +18,10 @@
 /// CPU to any other runnable thread at each poll, and going to sleep at once when a yield shows
 /// that other threads want the CPU) before it sleeps; a post() that finds it
 /// polling needs no wake-up at all. Work that arrives further apart (a 50 Hz stream) never
-/// makes it spin. set_idle_spin(0) (or $DDC_EXECUTOR_SPIN_US = 0) turns this off.
+/// makes it spin. set_idle_spin(0) (or $DDC_EXECUTOR_SPIN_US = 0) turns this off. A thread
+/// that may run on one CPU only (taskset, a container's cpuset of one CPU) never spins: the
+/// thread it waits for needs that CPU, and on this project's 2-vCPU machine spinning there made
+/// the round trips 1.18-1.30x bare Fast DDS where sleeping gave 0.76-0.98x (docs/latency.md).
 
 #include <atomic>
 #include <chrono>
@@ -115,6 +118,10 @@ class Executor {
   /// (see the file comment); 0 = always sleep at once. Any thread, any time.
   void set_idle_spin(std::chrono::nanoseconds spin);
   std::chrono::nanoseconds idle_spin() const { return std::chrono::nanoseconds(idle_spin_ns_.load()); }
+  /// False while the executor thread may run on one CPU only, so it never spins (see the file
+  /// comment); true before start(). The thread reads its CPU affinity when it starts and again
+  /// at most once a second while it would spin, so a later taskset takes effect.
+  bool may_spin() const { return may_spin_.load(std::memory_order_relaxed); }
 
  private:
   using SteadyTime = std::chrono::steady_clock::time_point;
@@ -144,6 +151,9 @@ class Executor {
   /// it without the mutex.
   std::atomic<std::uint64_t> posts_{0};
   std::atomic<std::int64_t> idle_spin_ns_;
+  /// The executor thread may run on more than one CPU (its affinity, re-read at most once a
+  /// second: see may_spin()).
+  std::atomic<bool> may_spin_{true};
   std::thread thread_;
 };
 
