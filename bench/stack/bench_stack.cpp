@@ -134,9 +134,12 @@ core::ContextOptions dds_context(int domain, const char* name) {
 /// sim time 0 has its deadlines at its multiples, and both nodes are activated before the
 /// first `clock`, so B_k = k · kTickNs.
 constexpr std::int64_t kTickNs = 200'000'000;
-constexpr double kFirstSpeedKmh = 5.0;   // speeds 5.00, 5.01, … 14.99, 5.00, …: each differs from the previous
-constexpr double kSpeedStepKmh = 0.01;   // the DBC's WHEEL_SPEED resolution
-constexpr int kSpeedCycle = 1000;
+/// Speeds 5.00, 5.01, … 14.99, 14.98, … 5.00, 5.01, …: each differs from the previous one by one
+/// step. (A saw-tooth's 10 km/h drop in 20 ms is 139 m/s², which the adapter rightly drops as an
+/// implausible speed: every run then lost one vehicle/state.)
+constexpr double kFirstSpeedKmh = 5.0;
+constexpr double kSpeedStepKmh = 0.01;  // the DBC's WHEEL_SPEED resolution
+constexpr int kSpeedSteps = 999;        // up to 14.99 km/h, then down again
 constexpr double kSameSpeedKmh = 0.005;  // half the resolution
 constexpr double kInitialAnkleDeg = 12.0;  // the pedal contact angle (config/plant.yaml)
 constexpr const char* kJointName = "ankle_pitch";  // config/controller.yaml joint_name
@@ -561,7 +564,9 @@ class Driver {
     joint.position_from_muscles_deg({ankle_deg_});
     joint_.publish(joint);
 
-    const double speed_kmh = kFirstSpeedKmh + kSpeedStepKmh * static_cast<double>(k_ % kSpeedCycle);
+    const std::int64_t phase = k_ % (2 * kSpeedSteps);
+    const std::int64_t step = phase <= kSpeedSteps ? phase : 2 * kSpeedSteps - phase;
+    const double speed_kmh = kFirstSpeedKmh + kSpeedStepKmh * static_cast<double>(step);
     next_frame_ = std::max(next_frame_ + g_frame_period, SteadyClock::now());
     std::this_thread::sleep_until(next_frame_);
     const auto t0 = SteadyClock::now();
