@@ -21,7 +21,7 @@
 /// makes it spin. set_idle_spin(0) (or $DDC_EXECUTOR_SPIN_US = 0) turns this off. A thread
 /// that may run on one CPU only (taskset, a container's cpuset of one CPU) never spins: the
 /// thread it waits for needs that CPU, and on this project's 2-vCPU machine spinning there made
-/// the round trips 1.18-1.30x bare Fast DDS where sleeping gave 0.76-0.98x (docs/latency.md).
+/// the round trips 1.12-1.30x bare Fast DDS where sleeping gave 0.76-0.98x (docs/latency.md).
 
 #include <atomic>
 #include <chrono>
