@@ -51,6 +51,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "bench_step_times.hpp"
 #include "ddc/core/latency_trace.hpp"
 #include "ddc/core/runtime/node.hpp"
 
@@ -87,7 +88,6 @@ class StageLog {
     std::int64_t a = 0, b = 0, c = 0;
   };
   void add(std::uint64_t count, std::int64_t a, std::int64_t b, std::int64_t c) {
-    if (!kStages) return;
     std::lock_guard lock(mutex_);
     rows_.push_back({count, a, b, c});
   }
@@ -126,7 +126,7 @@ class StageLog {
 /// write(), b: after it, c: awake with the pong).
 StageLog g_echo_stages, g_pong_stages, g_main_stages;
 
-std::int64_t steady_now_ns() { return core::trace::now_ns(); }
+using ddc::bench::percentile;
 /// When a DDS thread handed the running callback over (the callback's own start when none did).
 std::int64_t handed_over_or(std::int64_t now) {
   const std::int64_t at = core::trace::handed_over_ns();
@@ -250,7 +250,7 @@ class EchoNode : public core::Node {
     pong_ = create_publisher<Ping>("bench/pong", kQos);
     ping_ = create_subscription<Ping>("bench/ping", kQos, [this](const Ping& p) {
       if (kStages) {
-        const std::int64_t now = steady_now_ns();
+        const std::int64_t now = core::trace::now_ns();
         g_echo_stages.add(p.count(), handed_over_or(now), now, 0);
       }
       pong_->publish(p);
@@ -287,7 +287,7 @@ int run_peer(const std::string& mode, core::Transport transport, int domain, con
   fdds::DataWriter* pong = p.writer(p.topic("rt/bench/pong", fdds::TypeSupport(new ddc_msgs::msg::CounterPubSubType())));
   TakeListener<Ping> ping_listener([&](const Ping& m) {
     if (kStages) {
-      const std::int64_t now = steady_now_ns();
+      const std::int64_t now = core::trace::now_ns();
       g_echo_stages.add(m.count(), now, now, 0);
     }
     pong->write(const_cast<Ping*>(&m));
@@ -368,9 +368,8 @@ void measure(benchmark::State& state, F&& round_trip) {
     state.SetIterationTime(dt.count());
     rtt_us.push_back(dt.count() * 1e6);
   }
-  std::sort(rtt_us.begin(), rtt_us.end());
-  state.counters["median_us"] = rtt_us[rtt_us.size() / 2];
-  state.counters["p99_us"] = rtt_us[std::min(rtt_us.size() - 1, rtt_us.size() * 99 / 100)];
+  state.counters["median_us"] = percentile(rtt_us, 0.5);
+  state.counters["p99_us"] = percentile(rtt_us, 0.99);
 }
 
 /// A fresh domain per benchmark run (repetitions included), in [170, 231]: above the tests'
@@ -410,7 +409,7 @@ class PingNode : public core::Node {
     ping_ = create_publisher<Ping>("bench/ping", kQos);
     pong_ = create_subscription<Ping>("bench/pong", kQos, [mailbox](const Ping& p) {
       if (kStages) {
-        const std::int64_t now = steady_now_ns();
+        const std::int64_t now = core::trace::now_ns();
         g_pong_stages.add(p.count(), handed_over_or(now), now, 0);
       }
       mailbox->put(p.count());
@@ -438,11 +437,11 @@ core::Dispatch dispatch_of(Variant v) { return v == Variant::Inline ? core::Disp
 template <class Write>
 bool ping_round_trip(Ping& ping, std::uint64_t count, Write write, Mailbox& mailbox) {
   ping.count(count);
-  const std::int64_t before = kStages ? steady_now_ns() : 0;
+  const std::int64_t before = kStages ? core::trace::now_ns() : 0;
   write();
-  const std::int64_t after = kStages ? steady_now_ns() : 0;
+  const std::int64_t after = kStages ? core::trace::now_ns() : 0;
   const bool ok = mailbox.wait_for(count);
-  if (kStages) g_main_stages.add(count, before, after, steady_now_ns());
+  if (kStages) g_main_stages.add(count, before, after, core::trace::now_ns());
   return ok;
 }
 
@@ -477,11 +476,9 @@ void print_stages(const std::string& label, const std::map<std::uint64_t, StageL
     stages[6].us.push_back(us(t[0], t[6]));
   }
   std::printf("  stages of %s pub/sub (%zu round trips; µs, median / p99)\n", label.c_str(), stages[6].us.size());
-  for (Stage& st : stages) {
+  for (const Stage& st : stages) {
     if (st.us.empty()) continue;
-    std::sort(st.us.begin(), st.us.end());
-    std::printf("    %-54s %8.1f %8.1f\n", st.label, st.us[st.us.size() / 2],
-                st.us[std::min(st.us.size() - 1, st.us.size() * 99 / 100)]);
+    std::printf("    %-54s %8.1f %8.1f\n", st.label, percentile(st.us, 0.5), percentile(st.us, 0.99));
   }
   std::fflush(stdout);
 }
@@ -537,7 +534,7 @@ void BM_BarePubSub(benchmark::State& state, core::Transport transport) {
       p.writer(p.topic("rt/bench/ping", fdds::TypeSupport(new ddc_msgs::msg::CounterPubSubType())), &ping_match);
   TakeListener<Ping> pong_listener([&](const Ping& m) {
     if (kStages) {
-      const std::int64_t now = steady_now_ns();
+      const std::int64_t now = core::trace::now_ns();
       g_pong_stages.add(m.count(), now, now, 0);
     }
     mailbox.put(m.count());
@@ -621,16 +618,16 @@ void BM_ThreadHandOff(benchmark::State& state, bool executor) {
         woken.wait(lock, [&] { return stop || posted != seen; });
         if (stop) return;
         seen = posted;
-        const std::int64_t now = steady_now_ns();
+        const std::int64_t now = core::trace::now_ns();
         us.push_back(static_cast<double>(now - posted) * 1e-3);
       }
     });
   }
   for (auto _ : state) {
     std::this_thread::sleep_for(1ms);
-    const std::int64_t at = steady_now_ns();
+    const std::int64_t at = core::trace::now_ns();
     if (executor) {
-      runner.post([&us, at] { us.push_back(static_cast<double>(steady_now_ns() - at) * 1e-3); });
+      runner.post([&us, at] { us.push_back(static_cast<double>(core::trace::now_ns() - at) * 1e-3); });
     } else {
       {
         std::lock_guard lock(mutex);
@@ -651,10 +648,9 @@ void BM_ThreadHandOff(benchmark::State& state, bool executor) {
     woken.notify_one();
     waiter.join();
   }
-  std::sort(us.begin(), us.end());
   if (us.empty()) return;
-  state.counters["median_us"] = us[us.size() / 2];
-  state.counters["p99_us"] = us[std::min(us.size() - 1, us.size() * 99 / 100)];
+  state.counters["median_us"] = percentile(us, 0.5);
+  state.counters["p99_us"] = percentile(us, 0.99);
 }
 BENCHMARK_CAPTURE(BM_ThreadHandOff, condvar, false)->Iterations(2000)->UseManualTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_ThreadHandOff, executor, true)->Iterations(2000)->UseManualTime()->Unit(benchmark::kMicrosecond);

@@ -162,15 +162,16 @@ TEST(RuntimeExecutor, AThreadThatMayRunOnOneCpuOnlyNeverSpins) {
     const cpu_set_t one = one_of(allowed);
     ASSERT_EQ(sched_setaffinity(0, sizeof one, &one), 0);
     core::Executor executor("test_exec");
+    executor.set_idle_spin(200us);
     executor.start();
     ASSERT_TRUE(executor.run_sync([] {}, 5s));
     EXPECT_FALSE(executor.may_spin()) << "pinned to one CPU, the thread would spin";
-    EXPECT_EQ(executor.idle_spin(), std::chrono::nanoseconds(core::Executor::kDefaultIdleSpin))
-        << "the setting itself is unchanged";
+    EXPECT_EQ(executor.idle_spin(), std::chrono::nanoseconds(200us)) << "the setting itself is unchanged";
   });
   pinned.join();
   // Pinned after it started (taskset on a running process): seen while work arrives densely.
   core::Executor executor("test_exec");
+  executor.set_idle_spin(200us);  // the affinity is re-read only where the thread would spin
   executor.start();
   ASSERT_TRUE(executor.run_sync(
       [&] {
